@@ -24,11 +24,26 @@ from typing import Any
 
 from models.errors import InvalidRequestError
 
-__all__ = ["INTEGRATORS", "SOLVERS", "NLPOptions", "NLPSettings", "NLPWeights"]
+__all__ = [
+    "HSL_LIBRARY_ENV",
+    "INTEGRATORS",
+    "LINEAR_SOLVERS",
+    "SOLVERS",
+    "NLPOptions",
+    "NLPSettings",
+    "NLPWeights",
+]
 
 INTEGRATORS = ("trapezoidal", "hermite-simpson")
 SOLVERS = ("ipopt",)
 MU_STRATEGIES = ("monotone", "adaptive")
+# IPOPT's sparse symmetric indefinite solvers: MUMPS (bundled with CasADi, the default)
+# and the HSL codes (need a licensed HSL library, see HSL_LIBRARY_ENV). SPRAL, also
+# bundled, is left out: it was 10x slower than MUMPS on this NLP (2-core machine).
+LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97")
+# where the operator points IPOPT at libhsl.so / libcoinhsl.so (never taken from a request:
+# IPOPT loads that file into the planner's process)
+HSL_LIBRARY_ENV = "UVMS_PLANNER_HSLLIB"
 
 
 def _from_mapping(cls: type, data: Mapping[str, Any], field_name: str) -> Any:
@@ -202,6 +217,13 @@ class NLPSettings:
         :class:`~models.errors.PlanningTimeout`.
     mu_strategy
         IPOPT barrier update (``"monotone"`` or ``"adaptive"``).
+    linear_solver
+        IPOPT's KKT solver, one of ``LINEAR_SOLVERS``. Most of a solve is spent in it
+        (``NLPResult.eval_time`` is the rest). ``"mumps"`` ships with CasADi; the HSL
+        solvers (``"ma27"``, ``"ma57"``, ...) need a licensed HSL library, named by the
+        operator in the ``UVMS_PLANNER_HSLLIB`` environment variable (otherwise IPOPT's
+        default name on the loader path); a missing library is a ``SolverError`` naming
+        this field.
     mu_min
         Smallest barrier parameter. Raised from IPOPT's 1e-11 to 1e-9: a primal-dual
         warm start at a converged point otherwise lets the adaptive update drop to the
@@ -222,6 +244,7 @@ class NLPSettings:
     max_iter: int = 500
     max_wall_time: float = math.inf
     mu_strategy: str = "adaptive"
+    linear_solver: str = "mumps"
     mu_min: float = 1e-9
     warm_mu_init: float = 1e-4
     warm_bound_push: float = 1e-6
@@ -265,6 +288,12 @@ class NLPSettings:
                     f"settings.{name}: must be an integer >= 0, got {val!r}",
                     field=f"settings.{name}",
                 )
+        if self.linear_solver not in LINEAR_SOLVERS:
+            raise InvalidRequestError(
+                f"settings.linear_solver: {self.linear_solver!r} is not one of "
+                f"{list(LINEAR_SOLVERS)}",
+                field="settings.linear_solver",
+            )
         if self.mu_strategy not in MU_STRATEGIES:
             raise InvalidRequestError(
                 f"settings.mu_strategy: {self.mu_strategy!r} is not one of {list(MU_STRATEGIES)}",

@@ -37,12 +37,13 @@ from __future__ import annotations
 import functools
 import hashlib
 import math
+import os
 import threading
 import time
 import warnings
 from collections import OrderedDict
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -65,7 +66,7 @@ from problems._nlp_compile import compiler_available, load_functions, store_func
 from problems._nlp_diagnosis import Violation, check_authority, describe, violations
 from problems._nlp_guess import NodeGuess, ik_guess, resample_guess
 from problems._nlp_layout import NLPLayout
-from problems._nlp_options import NLPOptions, NLPSettings, NLPWeights
+from problems._nlp_options import HSL_LIBRARY_ENV, NLPOptions, NLPSettings, NLPWeights
 from problems._nlp_transcription import TERM_NAMES, scales, transcribe
 from problems.solver_cache import SolverCache, default_cache
 
@@ -81,6 +82,17 @@ __all__ = [
 
 _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _TIMEOUT = ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")
+# IPOPT ended before (or outside) its iterations: never a statement about the request
+_SETUP_FAILURES = (
+    "Invalid_Option",
+    "Invalid_Problem_Definition",
+    "Not_Enough_Degrees_Of_Freedom",
+    "Insufficient_Memory",
+    "Internal_Error",
+    "Unrecoverable_Exception",
+    "NonIpopt_Exception_Thrown",
+)
+_EVAL_STATS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 _MAX_SOLVERS = 6  # distinct IPOPT settings whose idle instances are kept per built NLP
 
 
@@ -118,6 +130,8 @@ class NLPResult:
     build_time : seconds spent building or loading the NLP this result came from.
     solve_time : wall seconds of :meth:`TrajectoryNLP.solve` (guess + IPOPT + checks).
     ipopt_time : wall seconds inside IPOPT.
+    eval_time : of ``ipopt_time``, the wall seconds spent evaluating the NLP's functions
+        and derivatives (the rest is IPOPT's own work, mostly sparse factorisations).
     constraint_violation : largest violation of a constraint row (the rows are scaled:
         dynamics residuals by the generalised force capacity, positions in m).
     max_violations : per constraint group, the largest violation in physical units
@@ -157,6 +171,7 @@ class NLPResult:
     n_z: int = 0
     n_g: int = 0
     layout_key: str = ""
+    eval_time: float = 0.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -190,6 +205,7 @@ class NLPResult:
             "build_time": self.build_time,
             "solve_time": self.solve_time,
             "ipopt_time": self.ipopt_time,
+            "eval_time": self.eval_time,
             "constraint_violation": self.constraint_violation,
             "max_violations": dict(self.max_violations),
             "objective": self.objective,
@@ -214,11 +230,16 @@ def ipopt_options(
         "max_iter": st.max_iter,
         "mu_strategy": st.mu_strategy,
         "mu_min": st.mu_min,
-        "linear_solver": "mumps",
-        "mumps_scaling": 0,
-        "mumps_permuting_scaling": 0,
-        "mumps_pivot_order": 2,  # AMF: about 15 % faster factorisations than auto here
+        "linear_solver": st.linear_solver,
     }
+    if st.linear_solver == "mumps":
+        opts.update(
+            mumps_scaling=0,
+            mumps_permuting_scaling=0,
+            mumps_pivot_order=2,  # AMF: about 15 % faster factorisations than auto here
+        )
+    elif st.linear_solver.startswith("ma") and os.environ.get(HSL_LIBRARY_ENV):
+        opts["hsllib"] = os.environ[HSL_LIBRARY_ENV]
     if math.isfinite(remaining):
         # two significant digits: a handful of IPOPT instances, not one per call
         opts["max_wall_time"] = float(f"{max(remaining, 1e-3):.2g}")
@@ -602,7 +623,12 @@ class TrajectoryNLP:
                 field="max_wall_time",
             )
         ipopt = self._ipopt_options(st, warm=kind == "primal-dual", remaining=remaining)
-        key, S = c.checkout(ipopt)
+        try:
+            key, S = c.checkout(ipopt)
+        except RuntimeError as exc:  # IPOPT refused its options while being made
+            raise SolverError(
+                f"IPOPT could not be set up: {str(exc).strip().splitlines()[-1]}", field="solver"
+            ) from exc
         try:
             args = {"x0": z0, "p": P, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
             if kind == "primal-dual":
@@ -615,10 +641,28 @@ class TrajectoryNLP:
             c.checkin(key, S)
         status = str(stats.get("return_status", "unknown"))
         iters = int(stats.get("iter_count", -1))
+        if not 0 <= iters <= st.max_iter:
+            iters = 0  # IPOPT stopped before its first iteration (the count is unset)
+        if status == "Invalid_Option" and st.linear_solver != "mumps":
+            where = os.environ.get(HSL_LIBRARY_ENV) or "IPOPT's default library name"
+            raise SolverError(
+                f"settings.linear_solver: IPOPT could not load {st.linear_solver!r} (HSL "
+                f"solvers need a licensed HSL library; tried {where}, set {HSL_LIBRARY_ENV} "
+                "to libhsl.so); 'mumps' always works",
+                field="settings.linear_solver",
+            )
+        if status in _SETUP_FAILURES:
+            raise SolverError(
+                f"IPOPT could not start: {status} (a solver set-up problem, not a statement "
+                "about the request)",
+                field="solver",
+            )
         z = np.asarray(sol["x"], dtype=float).ravel()
         res = self._result(
             z, sol, P, t, ee_ref, lbg, ubg, F_lo, F_hi, status, iters, ipopt_time, t_start, kind
         )
+        eval_time = sum(float(stats.get(f"t_wall_{k}", 0.0)) for k in _EVAL_STATS)
+        res = replace(res, eval_time=min(eval_time, ipopt_time))
 
         # ---- outcome
         feasible = res.constraint_violation <= max(10 * st.constr_viol_tol, 1e-5)

@@ -348,6 +348,42 @@ def test_iteration_limit_gives_an_unsuccessful_result_or_a_solver_error(nlp, req
     assert exc.value.field == "max_iter" and not isinstance(exc.value, InfeasibleProblemError)
 
 
+def test_a_solver_set_up_failure_is_a_solver_error_not_an_infeasible_request(
+    nlp, request_data, monkeypatch
+):
+    """IPOPT refusing its options when it is made is not an infeasible request."""
+    d = request_data
+    base = nlp._ipopt_options
+    bad = {"mu_strategy": "no-such-strategy"}
+    monkeypatch.setattr(nlp, "_ipopt_options", lambda *a, **k: {**base(*a, **k), **bad})
+    with pytest.raises(SolverError) as exc:
+        nlp.solve(d["t"], d["ee_ref"], d["q0"], masks=d["masks"])
+    assert not isinstance(exc.value, InfeasibleProblemError)
+    assert exc.value.field == "solver" and "could not be set up" in str(exc.value)
+
+
+def test_a_missing_hsl_library_names_the_linear_solver_setting(
+    nlp, request_data, solved, monkeypatch
+):
+    """IPOPT loads the HSL library before its first iteration (its iteration count is
+    then unset): a SolverError naming ``settings.linear_solver``, and the NLP keeps
+    serving."""
+    d = request_data
+    monkeypatch.setenv("UVMS_PLANNER_HSLLIB", "/nonexistent/libhsl.so")
+    with pytest.raises(SolverError) as exc:
+        hsl = {"linear_solver": "ma27"}
+        nlp.solve(d["t"], d["ee_ref"], d["q0"], masks=d["masks"], settings=hsl)
+    assert not isinstance(exc.value, InfeasibleProblemError)
+    assert exc.value.field == "settings.linear_solver"
+    assert "/nonexistent/libhsl.so" in str(exc.value) and "'mumps'" in str(exc.value)
+    with pytest.raises(InvalidRequestError) as bad:
+        NLPSettings(linear_solver="pardiso")
+    assert bad.value.field == "settings.linear_solver" and "ma57" in str(bad.value)
+    # and the NLP keeps serving afterwards; evaluation time is part of IPOPT's time
+    res = nlp.solve(d["t"], d["ee_ref"], d["q0"], masks=d["masks"], warm_start=solved)
+    assert res.success and 0.0 < res.eval_time < res.ipopt_time
+
+
 @pytest.mark.parametrize(
     ("change", "field"),
     [
