@@ -8,10 +8,24 @@ with T1 and T5 failed at 6 s, end-effector band 1 mm, N = 100 and 200 intervals.
   exact derivatives. ``build_miss`` compiles into an empty cache folder (one process);
   a *second process* then measures ``build_hit`` (loading that folder) and the solves.
 * **reference** -- the same transcription (trapezoidal, lifted accelerations,
-  inverse-dynamics rows, same bounds, band and objective, same IPOPT settings) written
-  with ``casadi.Opti`` in a loop over the nodes and ``expand=True``: what a user writes by
-  hand. Its ``build`` is the first ``opti.solve()`` minus IPOPT's own time. It has no
-  thrust-rate rows (ours carries them with infinite bounds).
+  inverse-dynamics rows, same bounds, band and objective) written with ``casadi.Opti`` in
+  a loop over the nodes and ``expand=True``: what a user writes by hand. Its ``build`` is
+  the first ``opti.solve()`` minus IPOPT's own time. It has no thrust-rate rows (ours
+  carries them with infinite bounds). Two IPOPT configurations, both in every run:
+
+  - ``reference_plain``: IPOPT's defaults with our termination tolerances (``tol``,
+    ``acceptable_tol``, ``constr_viol_tol``, ``max_iter``), so both stop at the same
+    accuracy. This is the hand-written baseline of the issue's goal.
+  - ``reference_tuned``: the very IPOPT settings we use (adaptive barrier, ``mu_min``,
+    MUMPS ordering and scaling). This isolates what the formulation and compiled code
+    buy; the solver settings are then shared.
+
+Where the time goes: every solve reports ``eval_s`` (function and derivative
+evaluations) and ``ipopt_internal_s`` (the rest of IPOPT, mostly MUMPS factorisations).
+Both programs hand IPOPT the same sparse KKT structure, so at equal iteration counts our
+speed-up over a reference cannot exceed ``reference time / reference ipopt_internal``
+(reported as ``speedup_ceiling_at_equal_iterations``): faster evaluation removes only
+the evaluation part.
 
 Solves: ``cold`` from the same kinematic guess; ``warm`` re-plans a slightly changed
 request (start position offsets of 6 / 3 mm, a joint 3 mrad off, 1.5 cm/s surge):
@@ -22,7 +36,11 @@ ours with its previous primal-dual solution (``warm``) and with the primal only
 Every case runs in a fresh subprocess (``OPENBLAS_NUM_THREADS=1``) so that peak resident
 memory (``ru_maxrss``) is per measurement. Prints JSON.
 
-Usage: python benchmarks/nlp.py [--N 100 200] [--no-reference] [--integrator trapezoidal]
+Every worker runs ``--repeat`` times (default 3, fresh processes); the report gives the
+median of each number (iterations do not vary) and the spread of the cold times.
+
+Usage: python benchmarks/nlp.py [--N 100 200] [--repeat 3] [--no-reference]
+                                [--integrator trapezoidal]
 """
 
 from __future__ import annotations
@@ -78,6 +96,8 @@ def _summary(res, t0: tuple[float, float]) -> dict:
         "time_s": time.perf_counter() - t0[0],
         "cpu_s": time.process_time() - t0[1],
         "ipopt_s": res.ipopt_time,
+        "eval_s": res.eval_time,
+        "ipopt_internal_s": res.ipopt_time - res.eval_time,
         "iterations": res.iterations,
         "status": res.status,
         "objective": res.objective,
@@ -139,8 +159,27 @@ def worker_solve(N: int, faults: str, cache_dir: str, integrator: str) -> dict:
     return out
 
 
-def worker_reference(N: int, faults: str) -> dict:
-    """The hand-written Opti + expand version of the same problem."""
+_EVALS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
+_KEEP_PLAIN = ("print_level", "sb", "tol", "acceptable_tol", "constr_viol_tol", "max_iter")
+
+
+def _ref_summary(stats: dict, wall: float) -> dict:
+    ip = float(stats.get("t_wall_total", wall))
+    ev = sum(float(stats.get(f"t_wall_{k}", 0.0)) for k in _EVALS)
+    return {
+        "time_s": ip,
+        "cpu_s": float(stats.get("t_proc_total", 0.0)),
+        "wall_s": wall,
+        "eval_s": ev,
+        "ipopt_internal_s": ip - ev,
+        "iterations": stats.get("iter_count"),
+        "status": stats.get("return_status"),
+    }
+
+
+def worker_reference(N: int, faults: str, settings: str = "tuned") -> dict:
+    """The hand-written Opti + expand version of the same problem (``settings``:
+    ``"tuned"`` = our IPOPT options, ``"plain"`` = IPOPT defaults + our tolerances)."""
     import casadi as ca
 
     import models
@@ -198,6 +237,8 @@ def worker_reference(N: int, faults: str) -> dict:
             J += ca.dot(c_sm, (F[:, k + 1] - F[:, k]) ** 2) / h
     opti.minimize(J)
     ipopt = ipopt_options(NLPSettings())  # the very same IPOPT settings as ours
+    if settings == "plain":
+        ipopt = {k: ipopt[k] for k in _KEEP_PLAIN}
     opti.solver("ipopt", {"expand": True, "print_time": True}, ipopt)  # for t_wall_total
     t_formulate = time.perf_counter() - t_build
 
@@ -226,29 +267,18 @@ def worker_reference(N: int, faults: str) -> dict:
 
     g0 = ik_guess(dyn, t, ee_ref, q0, np.zeros(n), node_masks, F_lo, F_hi, rp)
     wall, st, _, vals = solve(q0, np.zeros(n), ee_ref, (g0.q, g0.w, g0.a, g0.F))
-    ip = float(st.get("t_wall_total", 0.0))
+    cold = _ref_summary(st, wall)
     out = {
-        "build_s": t_formulate + wall - ip,
+        "settings": settings,
+        "build_s": t_formulate + wall - cold["time_s"],
         "formulate_s": t_formulate,
-        "cold": {
-            "time_s": ip,
-            "cpu_s": float(st.get("t_proc_total", 0.0)),
-            "first_solve_wall_s": wall,
-            "iterations": st.get("iter_count"),
-            "status": st.get("return_status"),
-        },
+        "cold": cold,
         "peak_rss_build_and_cold_mb": _rss_mb(),
         "rss_before_build_mb": rss0,
     }
     q1, w1, ref1 = _perturbed(dyn, q0, ee_ref, SMALL)
     wall, st, _, _ = solve(q1, w1, ref1, vals)
-    out["warm_primal"] = {
-        "time_s": float(st.get("t_wall_total", wall)),
-        "cpu_s": float(st.get("t_proc_total", 0.0)),
-        "wall_s": wall,
-        "iterations": st.get("iter_count"),
-        "status": st.get("return_status"),
-    }
+    out["warm_primal"] = _ref_summary(st, wall)
     out["peak_rss_mb"] = _rss_mb()
     return out
 
@@ -270,11 +300,60 @@ def _ratio(a, b):
         return None
 
 
+def _median(runs: list) -> object:
+    """Median of every numeric leaf over repeated runs (other leaves from the first)."""
+    first = runs[0]
+    if isinstance(first, dict):
+        return {k: _median([r.get(k) for r in runs if isinstance(r, dict)]) for k in first}
+    nums = [r for r in runs if isinstance(r, (int, float)) and not isinstance(r, bool)]
+    if nums and len(nums) == len(runs):
+        return float(np.median(nums))
+    return first
+
+
+def _repeated(repeat: int, kind: str, *args: str) -> dict:
+    runs = [_run(kind, *args) for _ in range(repeat)]
+    ok = [r for r in runs if "error" not in r]
+    if not ok:
+        return runs[0]
+    out = _median(ok)
+    out["runs"] = len(ok)
+    if "cold" in out:
+        out["cold"]["time_s_all"] = [r["cold"]["time_s"] for r in ok]
+    return out
+
+
+_PAIRS = (
+    ("cold", "cold", "cold"),
+    ("warm_primal", "warm_primal", "warm_primal"),
+    ("warm (ours primal-dual)", "warm_primal", "warm"),
+)
+
+
+def _speedups(ours: dict, ref: dict) -> dict:
+    out = {
+        "build_miss": _ratio(ref.get("build_s"), ours.get("build_miss_s")),
+        "build_hit": _ratio(ref.get("build_s"), ours.get("build_hit_s")),
+    }
+    for name, r, m in _PAIRS:
+        out[name] = _ratio(ref.get(r, {}).get("time_s"), ours.get(m, {}).get("time_s"))
+    return out
+
+
+def _ceiling(ref: dict) -> dict:
+    """Largest speed-up over ``ref`` reachable at its iteration count by evaluation alone."""
+    return {
+        k: _ratio(ref.get(k, {}).get("time_s"), ref.get(k, {}).get("ipopt_internal_s"))
+        for k in ("cold", "warm_primal")
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--N", type=int, nargs="+", default=[100, 200])
     ap.add_argument("--faults", nargs="+", default=list(FAULTS), choices=list(FAULTS))
     ap.add_argument("--integrator", default="trapezoidal")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per worker (medians)")
     ap.add_argument("--no-reference", action="store_true")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     ap.add_argument("args", nargs="*", help=argparse.SUPPRESS)
@@ -284,6 +363,8 @@ def main() -> None:
         conv = [int(x) if x.isdigit() else x for x in a.args]
         print(json.dumps(fns[a.worker](*conv), default=float))
         return
+    if a.repeat < 1:
+        ap.error("--repeat: must be >= 1")
 
     import casadi
 
@@ -294,6 +375,7 @@ def main() -> None:
         "integrator": a.integrator,
         "casadi": casadi.__version__,
         "cpus": os.cpu_count(),
+        "repeat": a.repeat,
         "cases": [],
     }
     for N in a.N:
@@ -301,34 +383,20 @@ def main() -> None:
             build = _run("build", str(N), cache_dir, a.integrator)
             for faults in a.faults:
                 case = {"N": N, "faults": faults, "ours": dict(build)}
-                case["ours"].update(_run("solve", str(N), faults, cache_dir, a.integrator))
+                case["ours"].update(
+                    _repeated(a.repeat, "solve", str(N), faults, cache_dir, a.integrator)
+                )
                 if not a.no_reference:
-                    ref = _run("reference", str(N), faults)
-                    case["reference"] = ref
                     o = case["ours"]
-                    case["cpu_speedup_vs_reference"] = {
-                        k: _ratio(ref.get(r, {}).get("cpu_s"), o.get(m, {}).get("cpu_s"))
-                        for k, r, m in (
-                            ("cold", "cold", "cold"),
-                            ("warm_primal", "warm_primal", "warm_primal"),
-                            ("warm (ours primal-dual)", "warm_primal", "warm"),
-                        )
-                    }
-                    case["speedup_vs_reference"] = {
-                        "build_miss": _ratio(ref.get("build_s"), o.get("build_miss_s")),
-                        "build_hit": _ratio(ref.get("build_s"), o.get("build_hit_s")),
-                        "cold": _ratio(
-                            ref.get("cold", {}).get("time_s"), o.get("cold", {}).get("time_s")
-                        ),
-                        "warm_primal": _ratio(
-                            ref.get("warm_primal", {}).get("time_s"),
-                            o.get("warm_primal", {}).get("time_s"),
-                        ),
-                        "warm (ours primal-dual)": _ratio(
-                            ref.get("warm_primal", {}).get("time_s"),
-                            o.get("warm", {}).get("time_s"),
-                        ),
-                    }
+                    for kind in ("plain", "tuned"):
+                        ref = _repeated(a.repeat, "reference", str(N), faults, kind)
+                        case[f"reference_{kind}"] = ref
+                        case[f"speedup_vs_{kind}_reference"] = _speedups(o, ref)
+                        case[f"cpu_speedup_vs_{kind}_reference"] = {
+                            k: _ratio(ref.get(r, {}).get("cpu_s"), o.get(m, {}).get("cpu_s"))
+                            for k, r, m in _PAIRS
+                        }
+                        case[f"speedup_ceiling_at_equal_iterations_{kind}"] = _ceiling(ref)
                 report["cases"].append(case)
                 print(json.dumps(case, default=float), file=sys.stderr, flush=True)
     print(json.dumps(report, indent=1, default=float))
