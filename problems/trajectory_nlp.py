@@ -43,7 +43,7 @@ import time
 import warnings
 from collections import OrderedDict
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -658,11 +658,9 @@ class TrajectoryNLP:
                 field="solver",
             )
         z = np.asarray(sol["x"], dtype=float).ravel()
-        res = self._result(
-            z, sol, P, t, ee_ref, lbg, ubg, F_lo, F_hi, status, iters, ipopt_time, t_start, kind
-        )
         eval_time = sum(float(stats.get(f"t_wall_{k}", 0.0)) for k in _EVAL_STATS)
-        res = replace(res, eval_time=min(eval_time, ipopt_time))
+        times = (ipopt_time, min(eval_time, ipopt_time), t_start)
+        res = self._result(z, sol, P, t, ee_ref, lbg, ubg, F_lo, F_hi, status, iters, times, kind)
 
         # ---- outcome
         feasible = res.constraint_violation <= max(10 * st.constr_viol_tol, 1e-5)
@@ -856,8 +854,10 @@ class TrajectoryNLP:
         return ipopt_options(st, warm=warm, remaining=remaining)
 
     def _result(
-        self, z, sol, P, t, ee_ref, lbg, ubg, F_lo, F_hi, status, iters, ipopt_time, t_start, kind
+        self, z, sol, P, t, ee_ref, lbg, ubg, F_lo, F_hi, status, iters, times, kind
     ) -> NLPResult:
+        """``times`` = (IPOPT wall time, of it evaluations, ``perf_counter`` at the start) [s]."""
+        ipopt_time, eval_time, t_start = times
         c = self._core
         lay, robot = c.layout, c.robot
         q = z[lay.node_index("q")]
@@ -918,4 +918,5 @@ class TrajectoryNLP:
             n_z=lay.n_z,
             n_g=lay.n_g,
             layout_key=c.layout_key,
+            eval_time=eval_time,
         )
