@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from models._arrays import readonly as _frozen
 from models._fields import FieldReader
 from models.errors import InvalidRequestError, RobotDescriptionError, UnknownNameError
 from models.hydrodynamics import (
@@ -53,12 +54,6 @@ __all__ = [
 ]
 
 _UNIT_TOL = 1e-6
-
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 def rpy_to_matrix(rpy: Sequence[float]) -> np.ndarray:

@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from models._arrays import readonly as _readonly
 from models.errors import InvalidRequestError
 
 __all__ = [
@@ -95,12 +96,6 @@ def _check_derivative(derivative: Any, max_order: int | None = 3) -> int:
             f"derivative = {d} is out of range; allowed [0, {max_order}]", field="derivative"
         )
     return d
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=np.float64)  # copy
-    a.setflags(write=False)
-    return a
 
 
 class Curve:

@@ -16,18 +16,13 @@ from typing import Any
 
 import numpy as np
 
+from models._arrays import readonly as _ro
 from models.errors import PlanFileError
 
 __all__ = ["PLAN_FORMAT", "Plan"]
 
 PLAN_FORMAT = "uvms-planner/plan/1"
 _ARRAYS = ("t", "q", "w", "w_dot", "F", "ee", "ee_ref")
-
-
-def _ro(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)

@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from models._arrays import readonly as _ro
 from models.dynamics import Dynamics
 from models.errors import InvalidRequestError, UnknownNameError
 from models.robot import Robot
@@ -95,12 +96,6 @@ _SAT_TOL = 1e-3  # relative: |F| >= (1 - tol) |limit| counts as saturated
 #: The saturation controller keeps its F_d this fraction of the half range inside the
 #: limits (inside _SAT_TOL, so a clipped command counts as saturated in the metrics).
 _SAT_CLIP_MARGIN = 5e-4
-
-
-def _ro(a: np.ndarray) -> np.ndarray:
-    a = np.ascontiguousarray(a, dtype=np.float64)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)

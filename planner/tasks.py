@@ -78,6 +78,7 @@ from typing import Any
 
 import numpy as np
 
+from models._arrays import readonly as _readonly
 from models.errors import InvalidRequestError, UnknownNameError
 from planner.fourier import Curve, FourierSeries, _as_times, _check_derivative, fourier_series
 
@@ -95,12 +96,6 @@ __all__ = [
 
 _SQUARE_FFT_SAMPLES = 65536
 _MAX_HARMONICS = 1000
-
-
-def _readonly(a: Any) -> np.ndarray:
-    arr = np.array(a, dtype=np.float64)
-    arr.setflags(write=False)
-    return arr
 
 
 # ------------------------------------------------------------------- piecewise polynomials

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from models._arrays import freeze as _readonly
 from models.errors import InvalidRequestError, SolverError, UnknownNameError
 from problems.allocation_closed_form import weighted_pseudoinverse
 
@@ -76,11 +77,6 @@ def available_backends() -> tuple[str, ...]:
         for name, (_mod, _cls, pkg) in _BACKENDS.items()
         if not pkg or importlib.util.find_spec(pkg) is not None
     )
-
-
-def _readonly(a: NDArray) -> NDArray:
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)
