@@ -74,6 +74,14 @@ def _plt():
     return plt
 
 
+def _finish(plt, fig, path: str, title: str, dpi: int = 100) -> None:
+    """Title, lay out, write ``path`` and release the figure."""
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+
+
 def _style(i: int) -> dict:
     return {"color": _COLOURS[i % len(_COLOURS)], "linestyle": _STYLES[i % len(_STYLES)]}
 
@@ -92,10 +100,7 @@ def plot_path(series: list[Series], path: str, title: str = "") -> None:
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(title or "End-effector path")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(plt, fig, path, title or "End-effector path", dpi=110)
 
 
 def plot_joints(series: list[Series], names: list[str], path: str, title: str = "") -> None:
@@ -119,10 +124,7 @@ def plot_joints(series: list[Series], names: list[str], path: str, title: str = 
         if j // cols == rows - 1 or j + cols >= nd:
             ax.set_xlabel("t [s]")
     axes[0][0].legend(fontsize=7)
-    fig.suptitle(title or "Joint-space trajectories")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _finish(plt, fig, path, title or "Joint-space trajectories")
 
 
 def plot_thrust(
@@ -155,10 +157,7 @@ def plot_thrust(
         ax.set_title(names[j], fontsize=9)
         ax.grid(True, alpha=0.3)
     axes[0][0].legend(fontsize=7)
-    fig.suptitle(title or "Actuator forces against limits (dotted); faults in red")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _finish(plt, fig, path, title or "Actuator forces against limits (dotted); faults in red")
 
 
 def plot_power_energy(series: list[Series], path: str, title: str = "") -> None:
@@ -179,10 +178,7 @@ def plot_power_energy(series: list[Series], path: str, title: str = "") -> None:
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(title or "Electrical power and energy")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _finish(plt, fig, path, title or "Electrical power and energy")
 
 
 def plot_surge_sway(series: list[Series], path: str, title: str = "") -> None:
@@ -204,10 +200,7 @@ def plot_surge_sway(series: list[Series], path: str, title: str = "") -> None:
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(title or "Vehicle surge-sway motion")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _finish(plt, fig, path, title or "Vehicle surge-sway motion")
 
 
 #: file name -> description
