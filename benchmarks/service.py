@@ -38,6 +38,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 
 import models  # noqa: E402
 import planner  # noqa: E402
+from planner.methods import method_names  # noqa: E402
 from service import PlannerClient, wire  # noqa: E402
 
 
@@ -93,7 +94,7 @@ def _rps(endpoint: str, request: wire.PlanRequest, clients: int, per_client: int
             with PlannerClient(endpoint, timeout=120.0) as c:
                 barrier.wait()
                 for _ in range(per_client):
-                    c.plan_data(request)
+                    c.plan_reply(request)
         except BaseException as exc:
             errors.append(exc)
 
@@ -114,7 +115,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robot", default="paper-uvms")
     ap.add_argument("--task", default="square")
-    ap.add_argument("--method", default="pseudoinverse", choices=list(wire.METHODS))
+    ap.add_argument("--method", default="pseudoinverse", choices=list(method_names()))
     ap.add_argument("--requests", type=int, default=20)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--executor", choices=["thread", "process"], default="thread")
@@ -133,8 +134,8 @@ def main(argv: list[str] | None = None) -> dict:
     proc = _start_server(endpoint, args.workers, args.executor)
     try:
         with PlannerClient(endpoint, timeout=120.0) as c:
-            data = c.plan_data(request)  # warm-up: loads robot, dynamics, task
-            reply_bytes = len(wire.encode_plan_reply(data))
+            data = c.plan_reply(request)  # warm-up: loads robot, dynamics, task
+            reply_bytes = len(wire.encode_plan_reply(data.plan))
             status_rt, overhead, plan_s = [], [], []
             for _ in range(args.requests):
                 t0 = time.perf_counter()
@@ -142,7 +143,7 @@ def main(argv: list[str] | None = None) -> dict:
                 status_rt.append(time.perf_counter() - t0)
             for _ in range(args.requests):
                 t0 = time.perf_counter()
-                d = c.plan_data(request)
+                d = c.plan_reply(request)
                 total = time.perf_counter() - t0
                 plan_s.append(d.timing["plan"])
                 overhead.append(total - d.timing["plan"])

@@ -17,6 +17,8 @@ can act on them.
 
 from __future__ import annotations
 
+from typing import Any
+
 __all__ = [
     "InfeasibleProblemError",
     "InvalidRequestError",
@@ -38,14 +40,18 @@ class UVMSPlannerError(Exception):
         Human-readable, actionable message.
     field
         Dotted name of the offending field (``"thrusters[2].direction"``), if any.
+    result
+        What the failed computation got as far as (e.g. the NLP's last iterate when its
+        budget ran out), for callers who want to inspect it; None otherwise.
     """
 
     code = "internal"
 
-    def __init__(self, message: str, *, field: str | None = None) -> None:
+    def __init__(self, message: str, *, field: str | None = None, result: Any = None) -> None:
         super().__init__(message)
         self.message = message
         self.field = field
+        self.result = result
 
     def to_dict(self) -> dict:
         """Wire form ``{"code", "message", "field"}`` used by the service."""

@@ -6,9 +6,10 @@
 9
 """
 
-from planner.api import METHODS, plan
+from planner.api import plan, plan_request
 from planner.compare import Scenario, list_scenarios, load_scenario, run_comparison
 from planner.fourier import FourierSeries, fourier_series, frequency_split
+from planner.methods import METHODS, get_method, method_names
 from planner.metrics import plan_metrics
 from planner.plan_result import Plan
 from planner.simulate import ClosedLoop, Rollout, simulate
@@ -24,13 +25,16 @@ __all__ = [
     "Task",
     "fourier_series",
     "frequency_split",
+    "get_method",
     "list_scenarios",
     "list_tasks",
     "load_scenario",
     "load_task",
+    "method_names",
     "parabolic_blend_path",
     "plan",
     "plan_metrics",
+    "plan_request",
     "run_comparison",
     "simulate",
 ]

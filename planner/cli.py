@@ -196,7 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
         sub,
         "batch",
         "plan many requests offline (local pool or Dask)",
-        "planner.batch",
+        "planner.batch.cli",
         "add_batch_arguments",
         "run_batch",
     )

@@ -23,7 +23,7 @@ from service.errors import NoReplyError, ServiceBusyError, ServiceError, Service
 from service.server import DEFAULT_PREFIX, PlannerServer, RequestProcessor
 from service.wire import (
     CheckRequest,
-    PlanData,
+    PlanReply,
     PlanRequest,
     WireLimits,
     decode_array,
@@ -43,7 +43,7 @@ __all__ = [
     "DEFAULT_PREFIX",
     "CheckRequest",
     "NoReplyError",
-    "PlanData",
+    "PlanReply",
     "PlanRequest",
     "PlannerClient",
     "PlannerServer",

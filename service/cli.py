@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from models.errors import InvalidRequestError, UVMSPlannerError
+from planner.methods import method_names
 from service import wire
 from service.server import DEFAULT_PREFIX, PlannerServer
 from service.zconfig import DEFAULT_ENDPOINT
@@ -184,7 +185,7 @@ def add_request_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentP
     parser.add_argument(
         "--task", default="square", help="task name, or @FILE.json with a task object"
     )
-    parser.add_argument("--method", default="udmp-closed-form", choices=list(wire.METHODS))
+    parser.add_argument("--method", default="udmp-closed-form", choices=list(method_names()))
     parser.add_argument(
         "--fault",
         action="append",
@@ -215,23 +216,6 @@ def add_request_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentP
     parser.add_argument("--id", default=None)
     parser.add_argument("--out", metavar="PLAN.npz", help="save the plan here")
     return parser
-
-
-def _save(plan: Any, path: str) -> None:
-    if hasattr(plan, "save"):
-        plan.save(path)
-        return
-    np.savez(
-        path,
-        **{name: getattr(plan, name) for name in wire.PLAN_ARRAYS},
-        meta=json.dumps(
-            {
-                "method": plan.method,
-                "robot": plan.robot_name,
-                "metrics": wire.to_jsonable(plan.metrics),
-            }
-        ),
-    )
 
 
 def run_request(args: argparse.Namespace) -> int:
@@ -267,7 +251,7 @@ def run_request(args: argparse.Namespace) -> int:
         return 1
     if args.out:
         try:
-            _save(plan, args.out)
+            plan.save(args.out)
         except (OSError, InvalidRequestError) as exc:
             print(f"uvms-plan request: --out {args.out}: {exc}", file=sys.stderr)
             return 2

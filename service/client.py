@@ -16,7 +16,6 @@ cannot be opened ``ServiceUnreachableError`` (all three are ``ServiceError``).
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -30,7 +29,7 @@ from service.errors import NoReplyError, ServiceError, ServiceUnreachableError
 from service.server import DEFAULT_PREFIX
 from service.zconfig import ConfigLike, client_config
 
-__all__ = ["PlannerClient", "to_plan"]
+__all__ = ["PlannerClient"]
 
 #: Seconds the client waits beyond ``allowed_planning_time`` (transfer, encoding).
 REPLY_MARGIN = 5.0
@@ -39,31 +38,16 @@ _JSON = zenoh.Encoding.APPLICATION_JSON
 _BLOCK = zenoh.CongestionControl.BLOCK
 
 
-def to_plan(data: wire.PlanData) -> Any:
-    """A ``planner.Plan`` with the decoded attributes if it can be built, else ``data``."""
-    try:
-        from planner import Plan
-    except ImportError:
-        return data
-    if not dataclasses.is_dataclass(Plan):
-        return data
-    names = {f.name for f in dataclasses.fields(Plan) if f.init}
-    values = {f.name: getattr(data, f.name) for f in dataclasses.fields(data)}
-    try:
-        return Plan(**{k: v for k, v in values.items() if k in names})
-    except (TypeError, ValueError):
-        return data
-
-
-def _faults(faults: Sequence[Any] | None) -> tuple[tuple[int | str, float], ...]:
+def _faults(faults: Sequence[Any] | None) -> list[dict[str, Any]]:
+    """``[(actuator, time), ...]`` or ``[{"actuator", "time"}, ...]`` as request faults."""
     out = []
     for item in faults or ():
         if isinstance(item, Mapping):
-            out.append((item["actuator"], float(item["time"])))
+            out.append(dict(item))
         else:
             actuator, time_s = item
-            out.append((actuator if isinstance(actuator, str) else int(actuator), float(time_s)))
-    return tuple(out)
+            out.append({"actuator": actuator, "time": time_s})
+    return out
 
 
 class PlannerClient:
@@ -188,36 +172,38 @@ class PlannerClient:
             ``timeout`` less 5 s (at least half of it), so that the server does not keep
             planning after the client has stopped waiting.
         id
-            Request id echoed in the reply (``plan.stats`` is untouched; the decoded
-            :class:`~service.wire.PlanData` keeps it).
+            Request id echoed in the reply (:meth:`plan_reply` returns it with the plan).
 
         Returns
         -------
-        planner.Plan, or :class:`~service.wire.PlanData` when a ``Plan`` cannot be built.
+        planner.Plan
+
+        Raises
+        ------
+        InvalidRequestError
+            The request is malformed (checked here, before it is sent).
         """
-        request = wire.PlanRequest(
-            robot=robot,
-            task=dict(task) if isinstance(task, Mapping) else task,
-            method=method,
-            id=id,
-            start_state=(
-                {k: np.asarray(v, dtype=np.float64) for k, v in start_state.items()}
-                if start_state is not None
-                else None
-            ),
-            faults=_faults(faults),
-            actuator_limits=actuator_limits,
-            options=dict(options) if options is not None else None,
-            allowed_planning_time=(
+        fields = {
+            "robot": robot,
+            "task": dict(task) if isinstance(task, Mapping) else task,
+            "method": method,
+            "id": id,
+            "start_state": dict(start_state) if start_state is not None else None,
+            "faults": _faults(faults),
+            "actuator_limits": actuator_limits,
+            "options": dict(options) if options is not None else None,
+            "allowed_planning_time": (
                 allowed_planning_time
                 if allowed_planning_time is not None
                 else max(self.timeout - REPLY_MARGIN, 0.5 * self.timeout)
             ),
-        )
-        return to_plan(self.plan_data(request))
+        }
+        request = wire.PlanRequest(**{k: v for k, v in fields.items() if v is not None})
+        return self.plan_reply(request).plan
 
-    def plan_data(self, request: wire.PlanRequest) -> wire.PlanData:
-        """Send a :class:`~service.wire.PlanRequest`; return the decoded reply as is."""
+    def plan_reply(self, request: wire.PlanRequest) -> wire.PlanReply:
+        """Send a :class:`~planner.requests.PlanRequest`; return the decoded reply (the
+        plan with the request ``id`` and the service ``timing``)."""
         wait = self.timeout
         if request.allowed_planning_time is not None:
             wait = max(wait, request.allowed_planning_time + REPLY_MARGIN)
@@ -245,10 +231,12 @@ class PlannerClient:
         """
         request = wire.CheckRequest(
             robot=robot,
-            t=np.asarray(t, dtype=np.float64),
-            q=np.asarray(q, dtype=np.float64),
-            w=np.asarray(w, dtype=np.float64),
-            w_dot=np.asarray(w_dot, dtype=np.float64),
+            reference={
+                "t": np.asarray(t, dtype=np.float64),
+                "q": np.asarray(q, dtype=np.float64),
+                "w": np.asarray(w, dtype=np.float64),
+                "w_dot": np.asarray(w_dot, dtype=np.float64),
+            },
             faults=_faults(faults),
             actuator_limits=actuator_limits,
             id=id,

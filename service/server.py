@@ -37,33 +37,35 @@ Two pools (``executor=``):
 
 Time budget
 -----------
-``allowed_planning_time`` (default ``default_planning_time``) counts from receipt at the
-server: queueing time is part of it. The rest is passed to ``planner.plan`` as
-``time_budget``; a request whose budget is spent before planning starts, or whose plan
-comes back after it, is answered ``timed_out``.
+``allowed_planning_time`` counts from receipt at the server, queueing included (see
+:mod:`service.processor`, which answers the bodies).
 """
 
 from __future__ import annotations
 
-import json
 import logging
-import math
 import multiprocessing
 import threading
 import time
-from collections import Counter, OrderedDict
+from collections import Counter
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, field
 from typing import Any
 
 import zenoh
 
-import models
-from models.errors import InvalidRequestError, PlanningTimeout, UnknownNameError
+from models.errors import InvalidRequestError, UnknownNameError
+from planner.methods import method_names
 from service import wire
 from service.errors import ServiceBusyError, ServiceError
+from service.processor import (
+    Outcome,
+    RequestProcessor,
+    init_worker,
+    process_in_worker,
+    warm_worker,
+)
 from service.zconfig import ConfigLike, server_config
 
 __all__ = ["DEFAULT_PREFIX", "Outcome", "PlannerServer", "RequestProcessor"]
@@ -72,12 +74,9 @@ log = logging.getLogger(__name__)
 
 DEFAULT_PREFIX = "uvms/planner"
 EXECUTORS = ("thread", "process")
-#: Methods whose planning holds the GIL (numpy/CasADi calls on small arrays).
-GIL_BOUND_METHODS = frozenset({"pseudoinverse", "udmp-closed-form"})
 _JSON = zenoh.Encoding.APPLICATION_JSON
 _QUEUED_KINDS = ("plan", "check")
 _INFO_KINDS = ("robots", "tasks", "status")
-_TASK_CACHE_SIZE = 64
 
 
 def _version() -> str:
@@ -87,374 +86,6 @@ def _version() -> str:
         return version("uvms-planner")
     except Exception:  # not installed as a distribution
         return "unknown"
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """The result of processing one request, before it goes on the wire.
-
-    Attributes
-    ----------
-    ok
-        True for a normal reply, False for an error reply.
-    body
-        The JSON body (UTF-8 bytes).
-    code
-        ``"ok"`` or the error code.
-    fields
-        What the log line reports: id, robot, task, method.
-    """
-
-    ok: bool
-    body: bytes
-    code: str
-    fields: dict[str, Any] = field(default_factory=dict)
-
-    @classmethod
-    def error(cls, exc: BaseException, fields: dict[str, Any] | None = None) -> Outcome:
-        fields = fields or {}
-        return cls(False, wire.encode_error(exc, fields.get("id")), wire.wire_code(exc), fields)
-
-
-# --------------------------------------------------------------------------- processing
-
-
-class RequestProcessor:
-    """Answers request bodies without Zenoh; caches robots, dynamics and named tasks.
-
-    One instance per server (thread pool) or per worker process (process pool); the
-    caches are per instance, guarded by locks (workers share them).
-
-    Parameters
-    ----------
-    robots
-        Robot preset names (or TOML paths) served; default all presets. Requests name
-        robots, never paths.
-    default_planning_time
-        Budget [s] for requests without ``allowed_planning_time``.
-    max_task_duration
-        Longest task accepted [s].
-    max_intervals
-        Most planning grid intervals (``duration / dt``) accepted. Both guard the problem
-        size before any solver is built.
-    limits
-        Wire size limits.
-    serialize_gil_bound
-        Plan the closed-form methods one at a time (a lock; waiting counts against the
-        request's budget). They hold the GIL: two of them on two threads took twice as
-        long each, halving throughput (``benchmarks/service.py``). NLP solves (IPOPT
-        releases the GIL) are not serialised. For thread pools; off in worker processes.
-    """
-
-    def __init__(
-        self,
-        robots: Sequence[str] | None = None,
-        default_planning_time: float = 60.0,
-        max_task_duration: float = 3600.0,
-        max_intervals: int = 100_000,
-        limits: wire.WireLimits = wire.DEFAULT_LIMITS,
-        serialize_gil_bound: bool = False,
-    ) -> None:
-        if not (math.isfinite(default_planning_time) and default_planning_time > 0.0):
-            raise InvalidRequestError(
-                f"default_planning_time = {default_planning_time}: must be > 0 s",
-                field="default_planning_time",
-            )
-        self.default_planning_time = float(min(default_planning_time, limits.max_planning_time))
-        self.max_task_duration = float(max_task_duration)
-        self.max_intervals = int(max_intervals)
-        self.limits = limits
-        self.robot_sources = list(robots) if robots is not None else None
-        self._lock = threading.Lock()
-        self._robots: dict[str, Any] = {}  # source -> Robot
-        self._names: dict[str, str] | None = None  # name -> source
-        self._dynamics: dict[str, Any] = {}  # name -> Dynamics
-        self._build_locks: dict[str, threading.Lock] = {}
-        self._tasks: OrderedDict[str, Any] = OrderedDict()  # canonical spec -> Task
-        self.serialize_gil_bound = bool(serialize_gil_bound)
-        self._gil_bound = threading.Lock()  # one closed-form plan at a time (see above)
-
-    def settings(self) -> dict[str, Any]:
-        """Constructor arguments (to build the same processor in a worker process)."""
-        return {
-            "robots": self.robot_sources,
-            "default_planning_time": self.default_planning_time,
-            "max_task_duration": self.max_task_duration,
-            "max_intervals": self.max_intervals,
-            "limits": self.limits,
-            "serialize_gil_bound": self.serialize_gil_bound,
-        }
-
-    # ----------------------------------------------------------------- caches
-    def _load(self, source: str) -> Any:
-        with self._lock:
-            hit = self._robots.get(source)
-        if hit is None:
-            robot = models.load_robot(source)
-            with self._lock:
-                hit = self._robots.setdefault(source, robot)
-        return hit
-
-    def _allowed(self) -> dict[str, str]:
-        if self.robot_sources is None:
-            return {n: n for n in models.list_robots()}
-        if self._names is None:
-            names = {self._load(src).name: src for src in self.robot_sources}
-            with self._lock:
-                self._names = names
-        return self._names
-
-    def robot_names(self) -> list[str]:
-        """Names of the robots served."""
-        return sorted(self._allowed())
-
-    def robot(self, name: str) -> Any:
-        """The cached ``models.Robot`` of a served name.
-
-        Raises
-        ------
-        UnknownNameError
-            Not one of :meth:`robot_names`.
-        """
-        allowed = self._allowed()
-        if name not in allowed:
-            raise UnknownNameError(
-                f"robot {name!r} is not served here; robots: {sorted(allowed)}", field="robot"
-            )
-        return self._load(allowed[name])
-
-    def dynamics(self, name: str) -> Any:
-        """The cached ``models.Dynamics`` of a served robot (built once per robot)."""
-        robot = self.robot(name)
-        with self._lock:
-            hit = self._dynamics.get(name)
-            lock = self._build_locks.setdefault(name, threading.Lock())
-        if hit is not None:
-            return hit
-        with lock:  # one build per robot even when several workers ask at once
-            with self._lock:
-                hit = self._dynamics.get(name)
-            if hit is None:
-                hit = models.Dynamics(robot)
-                with self._lock:
-                    self._dynamics[name] = hit
-        return hit
-
-    def task(self, spec: str | dict[str, Any]) -> Any:
-        """``planner.load_task(spec)``; named tasks are cached (LRU of 64 by name+params)."""
-        import planner
-
-        if isinstance(spec, dict) and "name" not in spec:
-            return planner.load_task(spec)  # waypoints / samples: not cached
-        key = json.dumps(spec, sort_keys=True)
-        with self._lock:
-            hit = self._tasks.get(key)
-            if hit is not None:
-                self._tasks.move_to_end(key)
-                return hit
-        task = planner.load_task(spec)
-        with self._lock:
-            self._tasks[key] = task
-            while len(self._tasks) > _TASK_CACHE_SIZE:
-                self._tasks.popitem(last=False)
-        return task
-
-    # ----------------------------------------------------------------- requests
-    def process(self, kind: str, payload: bytes, received: float | None = None) -> Outcome:
-        """Answer one request body.
-
-        Parameters
-        ----------
-        kind
-            ``"plan"``, ``"check"``, ``"robots"`` or ``"tasks"``.
-        payload
-            The request body.
-        received
-            ``time.monotonic()`` at receipt (default now); the time budget counts from it.
-
-        Returns
-        -------
-        Outcome
-            Never raises: errors become error outcomes (internal ones are logged).
-        """
-        received = time.monotonic() if received is None else received
-        fields: dict[str, Any] = {"id": None, "robot": None, "task": None, "method": None}
-        try:
-            if kind == "plan":
-                body = self._plan(payload, received, fields)
-            elif kind == "check":
-                body = self._check(payload, received, fields)
-            elif kind == "robots":
-                body = wire.dumps(self.robots_body())
-            elif kind == "tasks":
-                body = wire.dumps(self.tasks_body())
-            else:
-                raise UnknownNameError(f"unknown query {kind!r}", field="key")
-        except Exception as exc:
-            if wire.wire_code(exc) == "internal":
-                log.exception("internal error on %s request id=%s", kind, fields["id"])
-            return Outcome.error(exc, fields)
-        return Outcome(True, body, "ok", fields)
-
-    def _plan(self, payload: bytes, received: float, fields: dict[str, Any]) -> bytes:
-        import planner
-
-        req = wire.decode_plan_request(payload, limits=self.limits)
-        fields.update(id=req.id, robot=req.robot, task=req.task_label, method=req.method)
-        robot = self.robot(req.robot)
-        _check_start_state(req.start_state, robot.n_dof)
-        budget = req.allowed_planning_time or self.default_planning_time
-        task = self.task(req.task)
-        duration, dt = float(task.duration), float(task.dt)
-        if not duration <= self.max_task_duration:
-            raise InvalidRequestError(
-                f"task duration {duration:g} s exceeds this service's limit of "
-                f"{self.max_task_duration:g} s",
-                field="task",
-            )
-        if not duration / dt <= self.max_intervals:
-            raise InvalidRequestError(
-                f"task grid of {duration / dt:.0f} intervals (duration {duration:g} s, dt "
-                f"{dt:g} s) exceeds this service's limit of {self.max_intervals}",
-                field="task",
-            )
-        dynamics = self.dynamics(req.robot)
-        serialize = self.serialize_gil_bound and req.method in GIL_BOUND_METHODS
-        wait = budget - (time.monotonic() - received)
-        if serialize and not (wait > 0.0 and self._gil_bound.acquire(timeout=wait)):
-            raise PlanningTimeout(
-                f"allowed_planning_time = {budget:g} s ran out waiting for a closed-form "
-                f"planner ({time.monotonic() - received:.3f} s after receipt)",
-                field="allowed_planning_time",
-            )
-        try:
-            started = time.monotonic()
-            remaining = budget - (started - received)
-            if remaining <= 0.0:
-                raise PlanningTimeout(
-                    f"allowed_planning_time = {budget:g} s ran out before planning started "
-                    f"({started - received:.3f} s after receipt)",
-                    field="allowed_planning_time",
-                )
-            plan = planner.plan(
-                robot,
-                task,
-                method=req.method,
-                faults=list(req.faults),
-                options=req.options,
-                start_state=req.start_state,
-                actuator_limits=req.actuator_limits,
-                time_budget=remaining,
-                dynamics=dynamics,
-            )
-        finally:
-            if serialize:
-                self._gil_bound.release()
-        done = time.monotonic()
-        if done - received > budget:
-            raise PlanningTimeout(
-                f"planning took {done - received:.3f} s from receipt, over "
-                f"allowed_planning_time = {budget:g} s",
-                field="allowed_planning_time",
-            )
-        timing = {"queue": started - received, "plan": done - started}
-        timing["total"] = time.monotonic() - received
-        return wire.encode_plan_reply(plan, request_id=req.id, timing=timing)
-
-    def _check(self, payload: bytes, received: float, fields: dict[str, Any]) -> bytes:
-        from service.check import check_reference
-
-        req = wire.decode_check_request(payload, limits=self.limits)
-        fields.update(id=req.id, robot=req.robot, task=f"reference[{req.t.size}]", method="check")
-        robot = self.robot(req.robot)
-        if req.q.shape[1] != robot.n_dof:
-            raise InvalidRequestError(
-                f"reference.q has {req.q.shape[1]} columns; robot {robot.name!r} has "
-                f"n_dof = {robot.n_dof}",
-                field="reference.q",
-            )
-        dynamics = self.dynamics(req.robot)
-        started = time.monotonic()
-        result = check_reference(
-            robot,
-            req.t,
-            req.q,
-            req.w,
-            req.w_dot,
-            faults=req.faults,
-            actuator_limits=req.actuator_limits,
-            dynamics=dynamics,
-        )
-        done = time.monotonic()
-        body: dict[str, Any] = {"schema": wire.CHECK_REPLY, "id": req.id, "robot": robot.name}
-        for key, value in result.items():
-            body[key] = wire.encode_array(value) if key in ("tau", "F", "unmet") else value
-        body["timing"] = {
-            "queue": started - received,
-            "check": done - started,
-            "total": time.monotonic() - received,
-        }
-        return wire.dumps(wire.to_jsonable(body))
-
-    def robots_body(self) -> dict[str, Any]:
-        """The ``robots-reply/1`` body: name, sizes, actuators and limits per robot."""
-        robots = []
-        for name in self.robot_names():
-            r = self.robot(name)
-            robots.append(
-                {
-                    "name": r.name,
-                    "n_dof": int(r.n_dof),
-                    "n_actuators": int(r.n_actuators),
-                    "dof_names": list(r.dof_names),
-                    "actuator_names": list(r.actuator_names),
-                    "actuator_limits": wire.to_jsonable(r.actuator_limits),
-                    "home_q": wire.to_jsonable(r.home_q),
-                }
-            )
-        return {"schema": wire.ROBOTS_REPLY, "robots": robots}
-
-    def tasks_body(self) -> dict[str, Any]:
-        """The ``tasks-reply/1`` body: the named tasks and the planning methods."""
-        import planner
-
-        return {
-            "schema": wire.TASKS_REPLY,
-            "tasks": list(planner.list_tasks()),
-            "methods": list(wire.METHODS),
-        }
-
-
-def _check_start_state(start_state: dict[str, Any] | None, n_dof: int) -> None:
-    for key, value in (start_state or {}).items():
-        if value.shape != (n_dof,):
-            raise InvalidRequestError(
-                f"start_state.{key} has {value.size} entries; the robot has n_dof = {n_dof}",
-                field=f"start_state.{key}",
-            )
-
-
-# Worker-process side of the process pool. Each spawned worker builds its own processor
-# (its caches) once, in the pool initializer; nothing of it is shared between processes.
-_worker_processor: RequestProcessor | None = None
-
-
-def _init_worker(settings: dict[str, Any]) -> None:
-    global _worker_processor
-    _worker_processor = RequestProcessor(**settings)
-    import planner  # noqa: F401  (pay the import in the initializer, not in a request)
-
-
-def _warm_worker() -> int:
-    import os
-
-    return os.getpid()
-
-
-def _process_in_worker(kind: str, payload: bytes, received: float) -> Outcome:
-    if _worker_processor is None:  # pragma: no cover - the initializer always runs first
-        return Outcome.error(ServiceError("worker process not initialised"))
-    return _worker_processor.process(kind, payload, received)
 
 
 # --------------------------------------------------------------------------- server
@@ -555,10 +186,10 @@ class PlannerServer:
         pool = ProcessPoolExecutor(
             self.workers,
             mp_context=multiprocessing.get_context("spawn"),  # never fork a Zenoh process
-            initializer=_init_worker,
+            initializer=init_worker,
             initargs=({**self.processor.settings(), "serialize_gil_bound": False},),
         )
-        warm = [pool.submit(_warm_worker) for _ in range(self.workers)]
+        warm = [pool.submit(warm_worker) for _ in range(self.workers)]
         for f in warm:  # start every worker now, not on the first requests
             f.result(timeout=120.0)
         return pool
@@ -660,7 +291,7 @@ class PlannerServer:
             "queued": max(0, in_flight - running),
             "counts": counts,
             "robots": self.processor.robot_names(),
-            "methods": list(wire.METHODS),
+            "methods": list(method_names()),
         }
 
     def process(self, kind: str, payload: bytes, received: float | None = None) -> Outcome:
@@ -725,11 +356,11 @@ class PlannerServer:
         if self.executor == "thread":
             return pool.submit(self._run_in_thread, kind, payload, received)
         try:
-            return pool.submit(_process_in_worker, kind, payload, received)
+            return pool.submit(process_in_worker, kind, payload, received)
         except BrokenProcessPool:  # a worker died (e.g. a native crash): start afresh
             log.error("process pool broken; restarting %d workers", self.workers)
             self._pool = self._make_pool()
-            return self._pool.submit(_process_in_worker, kind, payload, received)
+            return self._pool.submit(process_in_worker, kind, payload, received)
 
     def _run_in_thread(self, kind: str, payload: bytes, received: float) -> Outcome:
         with self._state_lock:

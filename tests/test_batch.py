@@ -12,7 +12,10 @@ import pytest
 
 import planner
 from models.errors import InvalidRequestError
-from planner import _batch_faults, batch
+from planner import batch
+from planner.batch import cli as batch_cli
+from planner.batch import fault_pairs
+from planner.batch.progress import Progress
 
 # A short square (8 harmonics, 0.1 s grid): ~0.1-0.3 s per plan.
 SHORT_SQUARE = {"name": "square", "params": {"harmonics": 8, "dt": 0.1}}
@@ -222,7 +225,7 @@ def test_resume_completes_only_what_is_missing(tmp_path: Path) -> None:
 def test_progress_bar_and_log_lines() -> None:
     rec = batch.JobRecord("j1", "r", "square", "m", "", "ok", None, 0.1, 0.2, "h:1")
     log = io.StringIO()
-    bar = batch._Progress(2, stream=log)
+    bar = Progress(2, stream=log)
     bar.update(rec)
     assert log.getvalue().startswith("batch: 1/2 j1 ok (0.20 s), 0 failed, ETA ")
 
@@ -231,7 +234,7 @@ def test_progress_bar_and_log_lines() -> None:
             return True
 
     tty = Tty()
-    bar = batch._Progress(2, stream=tty)
+    bar = Progress(2, stream=tty)
     bar.update(rec)
     bar.update(batch.JobRecord("j2", "r", "t", "m", "", "failed", {"code": "x"}, 0, 0, ""))
     assert "\r[" + "#" * 15 + "." * 15 + "] 1/2 done, 0 failed" in tty.getvalue()
@@ -245,11 +248,11 @@ def test_fault_pairs_authority_matches_allocation_rank(tmp_path: Path) -> None:
     import models
 
     robot = models.load_robot("paper-uvms")
-    jobs = _batch_faults.fault_pairs_jobs(task=SHORT_SQUARE, method="pseudoinverse")
+    jobs = fault_pairs.fault_pairs_jobs(task=SHORT_SQUARE, method="pseudoinverse")
     assert len(jobs) == 1 + 8 + 28
     result = batch.run_jobs(jobs, tmp_path, workers=2, progress=False)
     assert result.n_failed == 0
-    rows = {r.id: r for r in _batch_faults.fault_pairs_table(tmp_path)}
+    rows = {r.id: r for r in fault_pairs.fault_pairs_table(tmp_path)}
     assert rows["fp-none"].effort_ratio == 1.0 and rows["fp-none"].authority
     E = np.asarray(robot.allocation_matrix)  # (6+n, p)
     names = list(robot.actuator_names)
@@ -267,10 +270,10 @@ def test_fault_pairs_authority_matches_allocation_rank(tmp_path: Path) -> None:
     # two of the same four-thruster group (T1-T4 horizontal, T5-T8 vertical) leave 3
     # directions to 2 thrusters: 2 x C(4, 2) = 12 pairs; no single fault loses authority
     assert len(deficient) == 12 and all(len(f) == 2 for f in deficient)
-    csv_path, png = _batch_faults.write_fault_pairs_report(list(rows.values()), tmp_path)
+    csv_path, png = fault_pairs.write_fault_pairs_report(list(rows.values()), tmp_path)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(csv_path.read_text().splitlines()) == 1 + 37
-    text = _batch_faults.format_fault_pairs(list(rows.values()))
+    text = fault_pairs.format_fault_pairs(list(rows.values()))
     assert "of 28 thruster pairs feasible" in text
 
 
@@ -278,22 +281,22 @@ def test_cli_handler_exit_codes(tmp_path: Path, capsys: pytest.CaptureFixture) -
     import argparse
 
     parser = argparse.ArgumentParser(prog="uvms-plan batch")
-    batch.add_batch_arguments(parser)
+    batch_cli.add_batch_arguments(parser)
     good = tmp_path / "good.jsonl"
     req = {"robot": "paper-uvms", "task": SHORT_SQUARE, "method": "pseudoinverse"}
     good.write_text(json.dumps(req) + "\n# a comment\n\n", encoding="utf-8")
     args = parser.parse_args([str(good), "--out", str(tmp_path / "a"), "--workers", "1"])
-    assert batch.run_batch(args) == 0
+    assert batch_cli.run_batch(args) == 0
     assert "batch: 1 ok, 0 failed, 0 skipped (resume)" in capsys.readouterr().out
     bad_job = tmp_path / "bad.jsonl"
     bad_job.write_text(json.dumps({**req, "method": "magic"}) + "\n", encoding="utf-8")
     args = parser.parse_args([str(bad_job), "-o", str(tmp_path / "b"), "--no-progress"])
-    assert batch.run_batch(args) == 1
+    assert batch_cli.run_batch(args) == 1
     assert batch.read_summary(tmp_path / "b").popitem()[1].error["code"] == "unknown_name"
     broken = tmp_path / "broken.jsonl"
     broken.write_text("{not json\n", encoding="utf-8")
     args = parser.parse_args([str(broken), "-o", str(tmp_path / "c")])
-    assert batch.run_batch(args) == 2
+    assert batch_cli.run_batch(args) == 2
     assert "line 1 is not JSON" in capsys.readouterr().err
 
 

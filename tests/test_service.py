@@ -407,9 +407,7 @@ def test_process_pool_plans_match_local_and_run_concurrently(paper_robot):
 
 
 def client_plan(body: bytes):
-    from service.client import to_plan
-
-    return to_plan(wire.decode_plan_reply(body))
+    return wire.decode_plan_reply(body).plan
 
 
 def test_past_the_queue_bound_replies_busy_never_hangs(paper_robot):

@@ -8,10 +8,10 @@ from __future__ import annotations
 import base64
 import json
 import math
-import re
 from pathlib import Path
 from typing import Any
 
+import jsonschema
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -25,7 +25,8 @@ from models.errors import (
     UnknownNameError,
     UVMSPlannerError,
 )
-from service import wire
+from planner import Plan
+from service import schema_files, wire
 from service.errors import ServiceBusyError, ServiceError
 
 SCHEMAS = Path(wire.__file__).parent / "schemas"
@@ -128,11 +129,11 @@ def test_minimal_request_decodes_with_defaults():
 def test_full_request_decodes_every_field():
     req = wire.decode_plan_request(b(full_request()))
     assert req.id == "mission-42/leg:3" and req.method == "udmp-nlp"
-    np.testing.assert_array_equal(req.task["waypoints"]["t"], [0.0, 5.0, 10.0])
-    assert req.task["waypoints"]["p"].shape == (3, 3)
-    assert req.task["waypoints"]["blend_time"] == 1.0
-    assert req.start_state["q"].shape == (9,)
-    assert req.faults == ((0, 6.0), ("T5", 6.0))
+    np.testing.assert_array_equal(req.task.waypoints.t, [0.0, 5.0, 10.0])
+    assert req.task.waypoints.p.shape == (3, 3)
+    assert req.task.waypoints.blend_time == 1.0
+    assert req.start_state.q.shape == (9,)
+    assert req.fault_pairs() == [(0, 6.0), ("T5", 6.0)]
     assert req.actuator_limits == {"T1": (-300.0, 300.0)}
     assert req.options == {"dt": 0.05, "max_iter": 200, "warm_start": True, "weights": [1.0, 2.0]}
     assert req.allowed_planning_time == 10.0
@@ -143,8 +144,8 @@ def test_request_survives_encode_decode():
     req = wire.decode_plan_request(b(full_request()))
     again = wire.decode_plan_request(wire.encode_plan_request(req))
     assert again.faults == req.faults and again.options == req.options
-    np.testing.assert_array_equal(again.task["waypoints"]["p"], req.task["waypoints"]["p"])
-    np.testing.assert_array_equal(again.start_state["w"], req.start_state["w"])
+    np.testing.assert_array_equal(again.task.waypoints.p, req.task.waypoints.p)
+    np.testing.assert_array_equal(again.start_state.w, req.start_state.w)
 
 
 def _with(**changes: Any) -> bytes:
@@ -267,10 +268,10 @@ def test_check_request_decodes_and_checks_shapes():
         "w_dot": wire.encode_array(np.ones((K, m))),
     }
     body = {"schema": wire.CHECK_REQUEST, "robot": "paper-uvms", "reference": ref}
-    req = wire.decode_check_request(b(body))
+    req = wire.decode_check_request(b(body)).reference
     assert req.q.shape == (K, m) and req.w_dot[0, 0] == 1.0 and req.t[-1] == 1.0
-    again = wire.decode_check_request(wire.encode_check_request(req))
-    np.testing.assert_array_equal(again.w_dot, req.w_dot)
+    again = wire.decode_check_request(wire.encode_check_request(wire.decode_check_request(b(body))))
+    np.testing.assert_array_equal(again.reference.w_dot, req.w_dot)
     ref["w"] = np.zeros((K, m - 1)).tolist()
     with pytest.raises(InvalidRequestError) as info:
         wire.decode_check_request(b(body))
@@ -316,9 +317,9 @@ def test_malformed_error_body_gives_service_error():
 # --------------------------------------------------------------------------- replies
 
 
-def _plan_data(N: int = 4, m: int = 9, p: int = 11) -> wire.PlanData:
+def _plan_data(N: int = 4, m: int = 9, p: int = 11) -> Plan:
     rng = np.random.default_rng(0)
-    return wire.PlanData(
+    return Plan(
         t=np.linspace(0.0, 2.0, N + 1),
         q=rng.normal(size=(N + 1, m)),
         w=rng.normal(size=(N + 1, m)),
@@ -340,12 +341,13 @@ def test_plan_reply_round_trip_is_exact_and_json_clean():
     body = wire.encode_plan_reply(plan, request_id="x", timing={"plan": 0.5})
     assert b":NaN" not in body and b":Infinity" not in body  # no bare literals
     assert b'"bad":"Infinity"' in body
-    back = wire.decode_plan_reply(body)
+    reply = wire.decode_plan_reply(body)
+    back = reply.plan
     for name in wire.PLAN_ARRAYS:
         np.testing.assert_array_equal(getattr(back, name), getattr(plan, name))
     assert back.stats == {"solve_time": 0.1, "iterations": 3, "ok": True}
     assert back.metrics == {"rms": 0.25, "bad": math.inf}  # inf travels as "Infinity"
-    assert back.faults == ((0, 6.0),) and back.id == "x" and back.timing == {"plan": 0.5}
+    assert back.faults == ((0, 6.0),) and reply.id == "x" and reply.timing == {"plan": 0.5}
 
 
 def test_malformed_plan_reply_is_a_service_error():
@@ -358,99 +360,20 @@ def test_malformed_plan_reply_is_a_service_error():
 # --------------------------------------------------------------------------- JSON Schema
 
 
-def _resolve(root: dict, ref: str) -> dict:
-    node: Any = root
-    for part in ref.removeprefix("#/").split("/"):
-        node = node[part]
-    return node
-
-
-def _is_type(value: Any, name: str) -> bool:
-    return {
-        "object": lambda v: isinstance(v, dict),
-        "array": lambda v: isinstance(v, list),
-        "string": lambda v: isinstance(v, str),
-        "boolean": lambda v: isinstance(v, bool),
-        "null": lambda v: v is None,
-        "integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
-        "number": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
-    }[name](value)
-
-
-def mini_validate(value: Any, schema: dict, root: dict) -> list[str]:
-    """A small draft 2020-12 validator: the keywords our schema files use."""
-    errors: list[str] = []
-    if "$ref" in schema:
-        errors += mini_validate(value, _resolve(root, schema["$ref"]), root)
-    if "type" in schema:
-        types = schema["type"] if isinstance(schema["type"], list) else [schema["type"]]
-        if not any(_is_type(value, t) for t in types):
-            return [f"{value!r:.40} is not of type {types}"]
-    if "const" in schema and value != schema["const"]:
-        errors.append(f"{value!r:.40} != const")
-    if "enum" in schema and value not in schema["enum"]:
-        errors.append(f"{value!r:.40} not in enum")
-    if "oneOf" in schema:
-        n = sum(not mini_validate(value, s, root) for s in schema["oneOf"])
-        if n != 1:
-            errors.append(f"{value!r:.40} matches {n} oneOf branches")
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        if "minimum" in schema and value < schema["minimum"]:
-            errors.append("below minimum")
-        if "maximum" in schema and value > schema["maximum"]:
-            errors.append("above maximum")
-        if "exclusiveMinimum" in schema and value <= schema["exclusiveMinimum"]:
-            errors.append("not above exclusiveMinimum")
-    if isinstance(value, str):
-        if "pattern" in schema and not re.search(schema["pattern"], value):
-            errors.append(f"{value!r:.40} does not match pattern")
-        if "maxLength" in schema and len(value) > schema["maxLength"]:
-            errors.append("too long")
-    if isinstance(value, list):
-        if len(value) < schema.get("minItems", 0) or len(value) > schema.get("maxItems", 1e18):
-            errors.append("wrong number of items")
-        if "items" in schema:
-            for item in value:
-                errors += mini_validate(item, schema["items"], root)
-    if isinstance(value, dict):
-        for key in schema.get("required", ()):
-            if key not in value:
-                errors.append(f"missing {key}")
-        if len(value) > schema.get("maxProperties", 1e18):
-            errors.append("too many properties")
-        props = schema.get("properties", {})
-        for key, item in value.items():
-            if "propertyNames" in schema:
-                errors += mini_validate(key, schema["propertyNames"], root)
-            if key in props:
-                errors += mini_validate(item, props[key], root)
-            elif schema.get("additionalProperties") is False:
-                errors.append(f"unknown key {key}")
-            elif isinstance(schema.get("additionalProperties"), dict):
-                errors += mini_validate(item, schema["additionalProperties"], root)
-    return errors
-
-
-def _validators() -> list[Any]:
-    out = [pytest.param("mini", id="mini")]
-    try:
-        import jsonschema  # noqa: F401  (tests only; not a runtime dependency)
-
-        out.append(pytest.param("jsonschema", id="jsonschema"))
-    except ImportError:
-        out.append(pytest.param("jsonschema", id="jsonschema", marks=pytest.mark.skip("absent")))
-    return out
-
-
-def schema_errors(kind: str, instance: Any, validator: str = "mini") -> list[str]:
-    """Errors of ``instance`` against ``service/schemas/<kind>.json``."""
+def schema_errors(kind: str, instance: Any) -> list[str]:
+    """Errors of ``instance`` against ``service/schemas/<kind>.json`` (jsonschema)."""
     schema = json.loads((SCHEMAS / f"{kind}.json").read_text())
-    if validator == "jsonschema":
-        import jsonschema
+    return [e.message for e in jsonschema.Draft202012Validator(schema).iter_errors(instance)]
 
-        v = jsonschema.Draft202012Validator(schema)
-        return [e.message for e in v.iter_errors(instance)]
-    return mini_validate(instance, schema, schema)
+
+def test_shipped_schema_files_are_the_generated_ones():
+    """service/schemas/*.json are generated from the declared models: regenerate them with
+    ``python -m service.schema_files`` after changing a model."""
+    generated = schema_files.generate()
+    assert {p.stem for p in SCHEMAS.glob("*.json")} == set(generated)
+    for stem, schema in generated.items():
+        shipped = (SCHEMAS / f"{stem}.json").read_text(encoding="utf-8")
+        assert shipped == schema_files.render(schema), f"{stem}.json is stale"
 
 
 def test_schema_files_exist_and_declare_draft_2020_12():
@@ -461,16 +384,11 @@ def test_schema_files_exist_and_declare_draft_2020_12():
         assert schema["$schema"] == "https://json-schema.org/draft/2020-12/schema"
         const = schema["properties"]["schema"]["const"]
         assert const == f"uvms-planner/{path.stem}/1"
-    try:
-        import jsonschema
-    except ImportError:
-        return
     for path in SCHEMAS.glob("*.json"):
         jsonschema.Draft202012Validator.check_schema(json.loads(path.read_text()))
 
 
-@pytest.mark.parametrize("validator", _validators())
-def test_example_payloads_match_their_schemas(validator):
+def test_example_payloads_match_their_schemas():
     samples = {"samples": {"t": [0.0, 1.0], "p": [[0, 0, 0], [0, 0, 1]]}}
     for request in (
         MINIMAL,
@@ -478,12 +396,12 @@ def test_example_payloads_match_their_schemas(validator):
         {**MINIMAL, "task": samples},
         {**MINIMAL, "task": "x"},
     ):
-        assert schema_errors("plan-request", request, validator) == []
+        assert schema_errors("plan-request", request) == []
         wire.decode_plan_request(b(request))  # and the decoder agrees
     reply = json.loads(wire.encode_plan_reply(_plan_data(), request_id=None, timing={"plan": 1.0}))
-    assert schema_errors("plan-reply", reply, validator) == []
+    assert schema_errors("plan-reply", reply) == []
     for exc in (InvalidRequestError("x", field="a"), ServiceBusyError("b"), KeyError("c")):
-        assert schema_errors("error", wire.error_body(exc), validator) == []
+        assert schema_errors("error", wire.error_body(exc)) == []
     K = 3
     check = {
         "schema": wire.CHECK_REQUEST,
@@ -496,7 +414,7 @@ def test_example_payloads_match_their_schemas(validator):
         },
         "faults": [{"actuator": 1, "time": 0.0}],
     }
-    assert schema_errors("check-request", check, validator) == []
+    assert schema_errors("check-request", check) == []
 
 
 SCHEMA_EXPRESSIBLE_BAD = [
@@ -520,11 +438,10 @@ SCHEMA_EXPRESSIBLE_BAD = [
 ]
 
 
-@pytest.mark.parametrize("validator", _validators())
 @pytest.mark.parametrize("case", SCHEMA_EXPRESSIBLE_BAD)
-def test_schema_rejects_what_the_decoder_rejects(case, validator):
+def test_schema_rejects_what_the_decoder_rejects(case):
     instance = json.loads(BAD_REQUESTS[case][0])
-    assert schema_errors("plan-request", instance, validator) != []
+    assert schema_errors("plan-request", instance) != []
 
 
 # --------------------------------------------------------------------------- fuzzing
@@ -700,7 +617,7 @@ def test_fuzz_check_decoder_on_mutated_requests(data):
         node = node[key]
     node[path[-1]] = data.draw(structured)
     try:
-        req = wire.decode_check_request(json.dumps(obj, allow_nan=True).encode())
+        req = wire.decode_check_request(json.dumps(obj, allow_nan=True).encode()).reference
     except InvalidRequestError:
         return
     assert req.q.shape == req.w.shape == req.w_dot.shape == (req.t.size, req.q.shape[1])

@@ -1,4 +1,4 @@
-"""The closed-form planners: ``"pseudoinverse"`` and ``"udmp-closed-form"``.
+"""The resolution shared by the closed-form planners ``pseudoinverse`` and ``udmp-closed-form``.
 
 Both resolve the end-effector task at the acceleration level in the coordinates ``q``
 (paper eqs. 8-9, 11-13, 38-39) and integrate the result on a fine grid:
@@ -40,114 +40,25 @@ import casadi as ca
 import numpy as np
 
 from models.dynamics import Dynamics
-from models.errors import InvalidRequestError
-from models.modal import modal_analysis
+from models.errors import SolverError
+from models.modal import ModalAnalysis, modal_analysis
 from models.robot import Robot
+from planner.feedforward import feedforward_forces
+from planner.methods.base import MethodResult
+from planner.methods.context import Deadline, PlanningContext
+from planner.requests.options import ClosedFormOptions
 from problems.allocation_closed_form import weighted_pseudoinverse
 
-__all__ = ["ClosedFormOptions", "JointTrajectory", "resolve_closed_form"]
+__all__ = [
+    "DragGradient",
+    "JointTrajectory",
+    "closed_form_result",
+    "resolve_closed_form",
+    "udmp_weights",
+]
 
-
-@dataclass(frozen=True)
-class ClosedFormOptions:
-    """Options of the closed-form planners (SI units).
-
-    Attributes
-    ----------
-    case : {1, 2}
-        UDMP Case I (partial decomposition) or Case II (total).
-    r1 : int
-        Highest harmonic of the low band (paper: 1).
-    cutoff_hz : float or None
-        Low-band cutoff [Hz] for non-periodic tasks (zero-phase low-pass split); default
-        a third of the vehicle's natural frequency from the modal analysis.
-    kp, kd : float
-        Task-space feedback gains [1/s^2, 1/s] of the closed-loop IK.
-    k_null : float
-        Null-space velocity damping [1/s].
-    k_posture : float
-        Null-space pull of the arm joints towards their start angles [1/s^2] (keeps the
-        arm away from singular, stretched poses).
-    damping : float
-        Damping ``lambda`` of the damped least-squares pseudoinverses [same units as the
-        Jacobian's singular values, m/rad]: bounds joint rates near singular poses.
-    drag_gain : float
-        ``kappa`` of eq. (42) (on the normalised drag potential); 0 disables it.
-    drag_scale : float
-        ``W_D = I / drag_scale^2`` [N]: normalises ``p = D^T W_D D``.
-    substeps : int
-        Integration steps per grid interval.
-    route_residual : bool
-        Route what a level cannot produce to the next level.
-    blend_time : float
-        Parabolic blend time [s] of the conventional (pseudoinverse) path.
-    saturation_weights : bool
-        Use the saturation weights of eqs. (33)-(35) in the feedforward allocation.
-    lock_roll_pitch : bool
-        UDMP only: give vehicle roll and pitch no share of the task (``W^-1 = 0``); the
-        restoring moments hold them level, and a 2 m arm turns small rolls into large
-        end-effector motion, so the weighted pseudoinverse would otherwise roll the hull.
-    """
-
-    case: int = 1
-    r1: int = 1
-    cutoff_hz: float | None = None
-    kp: float = 25.0
-    kd: float = 10.0
-    k_null: float = 2.0
-    k_posture: float = 1.0
-    damping: float = 0.1
-    drag_gain: float = 0.0
-    drag_scale: float = 1000.0
-    substeps: int = 4
-    route_residual: bool = True
-    blend_time: float = 0.5
-    saturation_weights: bool = True
-    lock_roll_pitch: bool = True
-
-    @classmethod
-    def from_dict(cls, options: dict[str, Any] | None, method: str) -> ClosedFormOptions:
-        options = dict(options or {})
-        defaults = {
-            "udmp-closed-form": {"drag_gain": 2.0},
-            "pseudoinverse": {"k_posture": 0.0},
-        }.get(method, {})
-        known = set(cls.__dataclass_fields__)
-        for key in options:
-            if key not in known:
-                raise InvalidRequestError(
-                    f"options.{key}: unknown option for method {method!r}; "
-                    f"allowed: {sorted(known)}",
-                    field=f"options.{key}",
-                )
-        merged = {**defaults, **options}
-        opts = cls(**merged)
-        opts.validate()
-        return opts
-
-    def validate(self) -> None:
-        def bad(name: str, allowed: str) -> None:
-            raise InvalidRequestError(
-                f"options.{name}: must be {allowed}, got {getattr(self, name)!r}",
-                field=f"options.{name}",
-            )
-
-        if self.case not in (1, 2):
-            bad("case", "1 (partial) or 2 (total decomposition)")
-        if not (isinstance(self.r1, int) and 0 <= self.r1 <= 200):
-            bad("r1", "an integer in [0, 200]")
-        if self.cutoff_hz is not None and not (0 < self.cutoff_hz < 100):
-            bad("cutoff_hz", "in (0, 100) Hz")
-        for name in ("kp", "kd", "k_null", "k_posture", "damping", "drag_gain"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and 0 <= v < 1e4):
-                bad(name, "a number in [0, 1e4)")
-        if not (isinstance(self.substeps, int) and 1 <= self.substeps <= 100):
-            bad("substeps", "an integer in [1, 100]")
-        if not self.drag_scale > 0:
-            bad("drag_scale", "> 0 N")
-        if not 0 < self.blend_time < 100:
-            bad("blend_time", "in (0, 100) s")
+#: Integration steps between two deadline checks (a check costs ~1 us, a step ~100 us).
+_CHECK_EVERY = 64
 
 
 @dataclass(frozen=True)
@@ -165,7 +76,7 @@ class JointTrajectory:
     steps: int
 
 
-class _DragGradient:
+class DragGradient:
     """``grad p`` of ``p = D(q, w)^T W_D D(q, w)`` with ``w = B(q)^-1 q_dot`` (eq. 41)."""
 
     def __init__(self, dyn: Dynamics, scale: float) -> None:
@@ -207,7 +118,8 @@ def resolve_closed_form(
     reference: Any,
     opts: ClosedFormOptions,
     winv_all: np.ndarray,
-    drag_gradient: _DragGradient | None = None,
+    drag_gradient: DragGradient | None = None,
+    deadline: Deadline | None = None,
 ) -> JointTrajectory:
     """Integrate the multi-level resolution on the grid ``t``.
 
@@ -221,6 +133,13 @@ def resolve_closed_form(
         (absolute NED, already anchored).
     winv_all
         ``W^{-1}`` of the last level (all coordinates) that takes feedback and residuals.
+    deadline
+        Checked every few integration steps (:class:`~models.errors.PlanningTimeout`).
+
+    Raises
+    ------
+    SolverError
+        The integration diverged (non-finite coordinates), with the time it did.
     """
     t0 = time.perf_counter()
     fns = dyn.functions
@@ -245,6 +164,8 @@ def resolve_closed_form(
     qdds = np.zeros((len(tf), nd))
     ee = np.zeros((len(tf), 3))
     for i in range(len(tf)):
+        if deadline is not None and i % _CHECK_EVERY == 0:
+            deadline.check(f"in the closed-form resolution at t = {tf[i]:.3f} s")
         J = np.asarray(fns["ee_jacobian"](q))
         qd = sum(qd_bands)
         Jdot = np.asarray(fns["ee_jacobian_dot"](q, qd))
@@ -284,8 +205,6 @@ def resolve_closed_form(
             qd_bands[b] = qd_bands[b] + h * qdd_bands[b]
         q = q + h * sum(qd_bands)
         if not np.all(np.isfinite(q)):
-            from models.errors import SolverError
-
             raise SolverError(f"closed-form resolution diverged at t = {tf[i]:.3f} s")
     idx = np.arange(0, len(tf), sub)
     q_g, qd_g, qdd_g = qs[idx], qds[idx], qdds[idx]
@@ -318,7 +237,9 @@ def resolve_closed_form(
     )
 
 
-def udmp_weights(robot: Robot, dyn: Dynamics, opts: ClosedFormOptions, q0: np.ndarray):
+def udmp_weights(
+    robot: Robot, dyn: Dynamics, opts: ClosedFormOptions, q0: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, ModalAnalysis]:
     """``(W_1^-1, W_2^-1, W_all^-1, modal)`` diagonals for Case I / II."""
     modal = modal_analysis(robot, q0, dynamics=dyn)
     h = np.asarray(modal.weights)
@@ -332,3 +253,62 @@ def udmp_weights(robot: Robot, dyn: Dynamics, opts: ClosedFormOptions, q0: np.nd
     w1 = _winv(h, usable if opts.case == 1 else vehicle)
     w2 = _winv(h, arm) if robot.n_joints else _winv(h, vehicle)
     return w1, w2, winv_all, modal
+
+
+def closed_form_result(
+    ctx: PlanningContext,
+    opts: ClosedFormOptions,
+    bands: list[Any],
+    weights_inv: list[np.ndarray],
+    winv_all: np.ndarray,
+    reference: Any,
+    stats: dict[str, Any],
+) -> MethodResult:
+    """Resolve, integrate and allocate: the shared tail of both closed-form methods.
+
+    The feedforward forces are inverse dynamics plus the fault-aware allocation of
+    eq. (29) (with the saturation weights of eqs. 33-35 when ``opts.saturation_weights``).
+    """
+    dyn = ctx.dynamics
+    drag = DragGradient(dyn, opts.drag_scale) if opts.drag_gain > 0 else None
+    traj = resolve_closed_form(
+        ctx.robot,
+        dyn,
+        bands,
+        weights_inv,
+        ctx.t,
+        ctx.q0,
+        ctx.w0,
+        reference,
+        opts,
+        winv_all,
+        drag,
+        ctx.deadline,
+    )
+    ctx.deadline.check("after the closed-form resolution")
+    ff = feedforward_forces(
+        ctx.robot,
+        dyn,
+        traj.t,
+        traj.q,
+        traj.w,
+        traj.w_dot,
+        ctx.faults,
+        saturation=opts.saturation_weights,
+    )
+    return MethodResult(
+        t=traj.t,
+        q=traj.q,
+        w=traj.w,
+        w_dot=traj.w_dot,
+        F=ff.F,
+        options=opts.model_dump(),
+        stats={
+            "status": "ok",
+            "resolve_time": traj.solve_time,
+            "integration_steps": traj.steps,
+            "allocation_unmet_max": ff.unmet_max,
+            **stats,
+        },
+        reference=reference if reference is not ctx.task else None,
+    )

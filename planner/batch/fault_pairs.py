@@ -48,7 +48,8 @@ from typing import Any
 import numpy as np
 
 from models.errors import InvalidRequestError, PlanFileError
-from planner._batch_manifest import BatchJob, jobs_from_requests
+from planner.batch.manifest import BatchJob, jobs_from_requests
+from planner.batch.results import read_summary
 
 __all__ = [
     "FaultPairRow",
@@ -170,7 +171,6 @@ def fault_pairs_table(
     """Read the sweep's results folder and judge every fault set (see module docstring)."""
     import models
     import planner
-    from planner.batch import read_summary
 
     rob = models.load_robot(robot)
     p = rob.n_thrusters

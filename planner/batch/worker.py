@@ -15,6 +15,7 @@ import time
 from typing import Any
 
 from models.errors import UVMSPlannerError
+from planner.requests import PlanRequest
 
 __all__ = ["decode_job_request", "plan_job"]
 
@@ -34,32 +35,24 @@ def _is_robot_path(robot: Any) -> bool:
     return isinstance(robot, str) and robot.endswith(".toml")
 
 
-def decode_job_request(request: dict) -> Any:
-    """Validate a plan request with the service's decoder (``service.wire``).
+def decode_job_request(request: dict) -> PlanRequest:
+    """Validate a plan request (:class:`planner.requests.PlanRequest`).
 
     Offline batches may also name a robot file (a path ending in ``.toml``), which the
     service refuses: the path is set aside during validation and restored after.
-
-    Returns
-    -------
-    service.wire.PlanRequest
 
     Raises
     ------
     InvalidRequestError
         The request is malformed (unknown keys, wrong types, bad values).
     """
-    import dataclasses
-
-    from service.wire import decode_plan_request
-
     body = dict(request)
     path = body.get("robot") if _is_robot_path(body.get("robot")) else None
     if path is not None:
         body["robot"] = _PLACEHOLDER_ROBOT
-    decoded = decode_plan_request(body)
+    decoded = PlanRequest.parse(body, "")
     if path is not None:
-        decoded = dataclasses.replace(decoded, robot=path)
+        decoded = decoded.model_copy(update={"robot": path})
     return decoded
 
 
@@ -87,17 +80,7 @@ def plan_job(job_id: str, request: dict) -> dict[str, Any]:
     try:
         req = decode_job_request(request)
         robot, dyn = _robot_and_dynamics(req.robot)
-        plan = planner.plan(
-            robot,
-            req.task,
-            method=req.method,
-            faults=list(req.faults),
-            options=req.options,
-            start_state=req.start_state,
-            actuator_limits=req.actuator_limits,
-            time_budget=req.allowed_planning_time,
-            dynamics=dyn if req.actuator_limits is None else None,
-        )
+        plan = planner.plan_request(req, robot=robot, dynamics=dyn)
     except UVMSPlannerError as exc:
         error = exc.to_dict()
     except Exception as exc:

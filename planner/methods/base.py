@@ -1,0 +1,96 @@
+"""The base of every planning method, and what a method hands back.
+
+A method is a small object with a ``name``, a one-line ``description``, its options
+type (a declared model, :mod:`planner.requests.options`) and ``plan(ctx, options)``,
+which turns a :class:`~planner.methods.context.PlanningContext` into a
+:class:`MethodResult`: the joint trajectory, the feedforward actuator forces, and the
+method's own diagnostics. :func:`planner.finish.finish` then makes the
+:class:`~planner.Plan` (metrics, end-effector paths) the same way for every method.
+
+A new method is one new module in :mod:`planner.methods` defining a subclass of
+:class:`PlanningMethod`; the registry (:mod:`planner.methods.registry`) finds it.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from models.declared import Declared
+from planner.methods.context import PlanningContext
+from planner.tasks import Task
+
+__all__ = ["MethodResult", "PlanningMethod"]
+
+
+@dataclass(frozen=True)
+class MethodResult:
+    """A method's trajectory on its grid ``t`` (N+1 nodes), before metrics.
+
+    Attributes
+    ----------
+    t : (N+1,) [s]
+    q, w, w_dot : (N+1, 6+n)
+        Generalised coordinates, quasi-velocities and their derivatives.
+    F : (N, p)
+        Feedforward actuator forces on ``[t_k, t_k+1)`` [N, N m].
+    options : dict
+        The options the method ran with (JSON-able).
+    stats : dict
+        Diagnostics (``status``, times, iterations, ...).
+    reference : Task or None
+        The reference the method tracked when it is not the task itself (the
+        pseudoinverse's parabolic-blend path), for ``reference_error_max``.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    w: np.ndarray
+    w_dot: np.ndarray
+    F: np.ndarray
+    options: dict[str, Any] = field(default_factory=dict)
+    stats: dict[str, Any] = field(default_factory=dict)
+    reference: Task | None = None
+
+
+class PlanningMethod(ABC):
+    """One planning method (stateless: one instance serves concurrent requests).
+
+    Class attributes
+    ----------------
+    name
+        The method's name in requests (``"udmp-nlp"``).
+    description
+        One line, shown by ``uvms-plan tasks`` and the service's ``tasks`` reply.
+    options_type
+        The declared model of its options (unknown keys are errors).
+    holds_gil
+        True when planning runs as Python/numpy code that holds the GIL (so a thread pool
+        gains nothing from running two at once); False when the work is in a native solver
+        that releases it.
+    """
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    options_type: ClassVar[type[Declared]]
+    holds_gil: ClassVar[bool] = True
+
+    def options(self, options: Any) -> Declared:
+        """Validate ``options`` (a mapping, None, or an instance of :attr:`options_type`).
+
+        Raises
+        ------
+        InvalidRequestError
+            Naming ``options.<key>``.
+        """
+        return self.options_type.parse(options, "options")
+
+    @abstractmethod
+    def plan(self, ctx: PlanningContext, options: Any) -> MethodResult:
+        """Plan ``ctx`` with validated ``options`` (an :attr:`options_type`)."""
+
+    def __repr__(self) -> str:
+        return f"<planning method {self.name!r}: {self.description}>"

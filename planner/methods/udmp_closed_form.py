@@ -1,0 +1,39 @@
+"""``udmp-closed-form``: the paper's Unified Dynamics-based Motion Planning.
+
+The task's Fourier series is split at harmonic ``r1`` (default 1; a zero-phase low-pass
+split at ``cutoff_hz`` for non-periodic tasks): band 1 is mapped with ``W_1``, band 2 with
+``W_2`` (option ``case``: 1 partial, 2 total decomposition), weights ``h_i = f(zeta_i)``
+from the modal analysis, plus the null-space drag gradient (``drag_gain``, eqs. 40-42).
+"""
+
+from __future__ import annotations
+
+from planner.fourier import frequency_split
+from planner.methods._closed_form import closed_form_result, udmp_weights
+from planner.methods.base import MethodResult, PlanningMethod
+from planner.methods.context import PlanningContext
+from planner.requests.options import UDMPClosedFormOptions
+
+__all__ = ["UDMPClosedForm"]
+
+
+class UDMPClosedForm(PlanningMethod):
+    """The paper's UDMP: Fourier split, weighted pseudoinverses, drag gradient."""
+
+    name = "udmp-closed-form"
+    description = "paper's UDMP: Fourier split, weighted pseudoinverses, drag gradient"
+    options_type = UDMPClosedFormOptions
+
+    def plan(self, ctx: PlanningContext, options: UDMPClosedFormOptions) -> MethodResult:
+        w1, w2, winv_all, modal = udmp_weights(ctx.robot, ctx.dynamics, options, ctx.q0)
+        cutoff = options.cutoff_hz or modal.vehicle_frequency_hz / 3.0
+        low, high = frequency_split(ctx.task, r1=options.r1, cutoff_hz=cutoff)
+        modal_stats = {
+            "vehicle_frequency_hz": modal.vehicle_frequency_hz,
+            "arm_frequency_hz": modal.arm_frequency_hz,
+            "weights": modal.weights.tolist(),
+            "cutoff_hz": cutoff,
+        }
+        return closed_form_result(
+            ctx, options, [low, high], [w1, w2], winv_all, ctx.task, modal_stats
+        )

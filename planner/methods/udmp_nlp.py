@@ -1,0 +1,138 @@
+"""``udmp-nlp``: the multiple-shooting trajectory NLP (:class:`problems.TrajectoryNLP`).
+
+Thrust inside its limits, failed actuators at zero, rate limits, joint and roll/pitch
+limits hold by construction; the frequency split is recast as a frequency-weighted
+acceleration + vehicle-jerk penalty, plus drag, effort and smoothness terms. Options:
+:class:`planner.requests.options.NLPMethodOptions`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from models.errors import InfeasibleProblemError, InvalidRequestError
+from planner.methods.base import MethodResult, PlanningMethod
+from planner.methods.context import PlanningContext
+from planner.methods.pseudoinverse import Pseudoinverse
+from planner.methods.udmp_closed_form import UDMPClosedForm
+from planner.requests.options import NLPMethodOptions
+from planner.tasks import Task
+
+__all__ = ["UDMPNLP"]
+
+#: Closed-form methods that may give the NLP its primal initial guess.
+_GUESSES = {"udmp-closed-form": UDMPClosedForm(), "pseudoinverse": Pseudoinverse()}
+#: Largest end-effector velocity mismatch at t = 0 [m/s] that is handed to the solver.
+_START_VELOCITY_JUMP = 0.05
+
+
+class UDMPNLP(PlanningMethod):
+    """The multiple-shooting NLP (IPOPT), dynamically feasible by construction."""
+
+    name = "udmp-nlp"
+    description = "multiple-shooting NLP (IPOPT), dynamically feasible by construction"
+    options_type = NLPMethodOptions
+    holds_gil = False  # IPOPT releases the GIL while it solves
+
+    def plan(self, ctx: PlanningContext, options: NLPMethodOptions) -> MethodResult:
+        from problems.trajectory_nlp import TrajectoryNLP, interval_masks
+
+        robot, task = ctx.robot, ctx.task
+        N = options.intervals or min(100, len(ctx.t) - 1)
+        rate_limits = self._rate_limits(options.rate_limits, robot.n_actuators)
+        t = np.linspace(0.0, task.duration, N + 1)
+        ee_ref = task.position(t)
+        masks = interval_masks(robot, ctx.faults, t)
+        hint = self._start_hint(ctx)
+        if hint is not None and hint[0] > _START_VELOCITY_JUMP:
+            # A velocity jump at t = 0 needs an impulse: refuse before spending an IPOPT run.
+            raise InfeasibleProblemError(f"task: {hint[1]}", field="task")
+        warm = None
+        if options.initial_guess != "ik":
+            guesser = _GUESSES[options.initial_guess]
+            grid = ctx.on_grid(t, _on_grid(task, N))
+            warm = guesser.plan(grid, guesser.options(None))
+        nlp = TrajectoryNLP.build(robot, N, options.build)
+        ctx.deadline.check(f"before the NLP solve (build {nlp.build_time:.3g} s)")
+        try:
+            res = nlp.solve(
+                t,
+                ee_ref,
+                ctx.q0,
+                ctx.w0,
+                masks,
+                robot.actuator_limits,
+                warm_start=warm,
+                max_wall_time=None if ctx.deadline.budget is None else ctx.deadline.remaining(),
+                settings=options.settings() or None,
+                rate_limits=rate_limits,
+            )
+        except InfeasibleProblemError as exc:
+            if hint is not None and hint[0] > 1e-3:
+                raise InfeasibleProblemError(
+                    f"{exc.message}. Hint: {hint[1]}", field=exc.field, result=exc.result
+                ) from exc
+            raise
+        ran = {
+            "intervals": N,
+            "initial_guess": options.initial_guess,
+            **({"rate_limits": rate_limits.tolist()} if rate_limits is not None else {}),
+            **options.settings(),
+            **({"build": options.build} if options.build is not None else {}),
+        }
+        stats = {
+            **res.stats(),
+            "intervals": N,
+            "initial_guess": options.initial_guess,
+            "cache": getattr(nlp, "cache_hit", ""),
+        }
+        return MethodResult(
+            t=t,
+            q=np.asarray(res.q),
+            w=np.asarray(res.w),
+            w_dot=np.asarray(res.w_dot),
+            F=np.asarray(res.F),
+            options=ran,
+            stats=stats,
+        )
+
+    @staticmethod
+    def _rate_limits(rate: float | list[float] | None, p: int) -> np.ndarray | None:
+        if rate is None:
+            return None
+        arr = (
+            np.broadcast_to(np.asarray(rate, dtype=float), (p,)).copy()
+            if np.ndim(rate) == 0
+            else np.asarray(rate, dtype=float)
+        )
+        if arr.shape != (p,):
+            raise InvalidRequestError(
+                f"options.rate_limits: must be > 0 N/s, a number or {p} numbers",
+                field="options.rate_limits",
+            )
+        return arr
+
+    @staticmethod
+    def _start_hint(ctx: PlanningContext) -> tuple[float, str] | None:
+        """``(|v_task - v_ee|, hint)`` at t = 0, or None when both match to 1e-3 m/s."""
+        v_task = float(np.linalg.norm(ctx.task.velocity(0.0)[0]))
+        v_ee = float(np.linalg.norm(ctx.dynamics.ee_velocity(ctx.q0, ctx.w0)))
+        jump = abs(v_task - v_ee)
+        if jump <= 1e-3:
+            return None
+        return jump, (
+            f"the task starts moving at {v_task:.3g} m/s while the end-effector starts at "
+            f"{v_ee:.3g} m/s; plan a task with a smooth start "
+            '(e.g. {"name": "square", "params": {"ramp": true}}) or give a matching '
+            "start_state.w"
+        )
+
+
+def _on_grid(task: Task, N: int) -> Task:
+    """The same task with a suggested step giving exactly ``N`` intervals."""
+    return (
+        replace(task, dt=task.duration / N * (1 + 1e-12)) if math.isfinite(task.duration) else task
+    )

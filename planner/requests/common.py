@@ -1,0 +1,149 @@
+"""Sizes and small field types shared by the request declarations.
+
+The size limits are part of the contract (the JSON Schema files state them) and are
+checked while decoding, before any robot is loaded or solver built.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Annotated, Any
+
+from pydantic import Field, PlainValidator, WithJsonSchema
+
+from models.declared import HERE, KEY_RE, NAME_RE, Key, custom_error, fmt
+
+__all__ = [
+    "MAX_FAULTS",
+    "MAX_LIST",
+    "MAX_OPTIONS",
+    "MAX_PLANNING_TIME",
+    "MAX_SAMPLES",
+    "MAX_STRING",
+    "MAX_VECTOR",
+    "MAX_WAYPOINTS",
+    "ActuatorRef",
+    "OptionValue",
+    "Params",
+    "RequestId",
+]
+
+#: Most time samples in a ``samples`` task or a checked reference.
+MAX_SAMPLES = 100_000
+#: Most waypoints in a ``waypoints`` task.
+MAX_WAYPOINTS = 10_000
+#: Longest state vector, most actuators.
+MAX_VECTOR = 64
+#: Most entries in ``faults``.
+MAX_FAULTS = 256
+#: Most entries in ``options`` and task ``params``.
+MAX_OPTIONS = 64
+#: Longest list value of an option or task parameter.
+MAX_LIST = 1_000
+#: Longest string value of an option or task parameter.
+MAX_STRING = 256
+#: Largest ``allowed_planning_time`` [s].
+MAX_PLANNING_TIME = 3600.0
+
+_ID_CHARS = r"A-Za-z0-9_.:@+/\-"
+
+
+def _request_id(value: Any) -> str:
+    if not isinstance(value, str) or not re.fullmatch(f"[{_ID_CHARS}]{{1,128}}", value):
+        shown = fmt(value) if isinstance(value, str) else type(value).__name__
+        raise custom_error(
+            f"{HERE} must be a string of 1-128 characters [A-Za-z0-9_.:@+/-], got {shown}"
+        )
+    return value
+
+
+RequestId = Annotated[
+    str,
+    PlainValidator(_request_id),
+    WithJsonSchema(
+        {
+            "type": "string",
+            "pattern": f"^[{_ID_CHARS}]{{1,128}}$",
+            "description": "Request id, echoed in the reply.",
+        }
+    ),
+]
+
+
+def _actuator(value: Any) -> int | str:
+    if isinstance(value, int) and not isinstance(value, bool):
+        if not 0 <= value < MAX_VECTOR:
+            raise custom_error(f"{HERE} = {value} is out of range [0, {MAX_VECTOR})")
+        return value
+    if isinstance(value, str) and NAME_RE.fullmatch(value):
+        return value
+    raise custom_error(
+        f"{HERE} must be an actuator index in [0, {MAX_VECTOR}) or an actuator name, "
+        f"got {fmt(value)}"
+    )
+
+
+ActuatorRef = Annotated[
+    int | str,
+    PlainValidator(_actuator),
+    WithJsonSchema(
+        {
+            "oneOf": [
+                {"type": "integer", "minimum": 0, "maximum": MAX_VECTOR - 1},
+                {"type": "string", "pattern": "^" + NAME_RE.pattern + "$"},
+            ],
+            "description": "Actuator index (thrusters in robot-file order, then joint "
+            "motors) or name.",
+        }
+    ),
+]
+
+
+def _option_value(value: Any) -> Any:
+    if value is None or isinstance(value, bool):
+        return value
+    if isinstance(value, int | float):
+        if not math.isfinite(value):
+            raise custom_error(f"{HERE} must be finite, got {fmt(value)}")
+        return value
+    if isinstance(value, str):
+        if len(value) > MAX_STRING:
+            raise custom_error(
+                f"{HERE} is a string of {len(value)} characters; at most {MAX_STRING}"
+            )
+        return value
+    if isinstance(value, list | tuple):
+        if len(value) > MAX_LIST:
+            raise custom_error(f"{HERE} has {len(value)} items; at most {MAX_LIST} allowed")
+        if not all(isinstance(x, int | float) and not isinstance(x, bool) for x in value):
+            raise custom_error(f"{HERE} must be a list of numbers")
+        if not all(math.isfinite(x) for x in value):
+            raise custom_error(f"{HERE} must hold finite numbers")
+        return list(value)
+    raise custom_error(f"{HERE} must be a number, bool, string, null or list of numbers")
+
+
+#: An option or task parameter value: a JSON scalar or a flat list of numbers.
+OptionValue = Annotated[
+    Any,
+    PlainValidator(_option_value),
+    WithJsonSchema(
+        {
+            "oneOf": [
+                {"type": ["number", "boolean", "null"]},
+                {"type": "string", "maxLength": MAX_STRING},
+                {"type": "array", "items": {"type": "number"}, "maxItems": MAX_LIST},
+            ]
+        }
+    ),
+]
+
+#: Options / task parameters: identifier keys to :data:`OptionValue`.
+Params = Annotated[
+    dict[Key, OptionValue],
+    Field(
+        max_length=MAX_OPTIONS,
+        json_schema_extra={"propertyNames": {"pattern": "^" + KEY_RE.pattern + "$"}},
+    ),
+]

@@ -1,0 +1,152 @@
+"""The options of each planning method (the request's ``options`` object).
+
+Every method declares its options here; ``planner.plan(..., options={...})``, the wire
+and batch manifests validate them with the method's model (unknown keys are errors,
+field paths ``options.<key>``). Units SI.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, ClassVar, Literal
+
+from pydantic import ConfigDict, Field, PlainValidator, WithJsonSchema
+
+from models.declared import HERE, DeclaredRoot, Float, Int, custom_error, fmt
+
+__all__ = [
+    "ClosedFormOptions",
+    "NLPMethodOptions",
+    "PseudoinverseOptions",
+    "UDMPClosedFormOptions",
+]
+
+Gain = Annotated[Float, Field(ge=0.0, lt=1e4)]
+
+
+class ClosedFormOptions(DeclaredRoot):
+    """Options of the closed-form planners (SI units).
+
+    Attributes
+    ----------
+    case : {1, 2}
+        UDMP Case I (partial decomposition) or Case II (total).
+    r1 : int
+        Highest harmonic of the low band (paper: 1).
+    cutoff_hz : float or None
+        Low-band cutoff [Hz] for non-periodic tasks (zero-phase low-pass split); default
+        a third of the vehicle's natural frequency from the modal analysis.
+    kp, kd : float
+        Task-space feedback gains [1/s^2, 1/s] of the closed-loop IK.
+    k_null : float
+        Null-space velocity damping [1/s].
+    k_posture : float
+        Null-space pull of the arm joints towards their start angles [1/s^2] (keeps the
+        arm away from singular, stretched poses).
+    damping : float
+        Damping ``lambda`` of the damped least-squares pseudoinverses [same units as the
+        Jacobian's singular values, m/rad]: bounds joint rates near singular poses.
+    drag_gain : float
+        ``kappa`` of eq. (42) (on the normalised drag potential); 0 disables it.
+    drag_scale : float
+        ``W_D = I / drag_scale^2`` [N]: normalises ``p = D^T W_D D``.
+    substeps : int
+        Integration steps per grid interval.
+    route_residual : bool
+        Route what a level cannot produce to the next level.
+    blend_time : float
+        Parabolic blend time [s] of the conventional (pseudoinverse) path.
+    saturation_weights : bool
+        Use the saturation weights of eqs. (33)-(35) in the feedforward allocation.
+    lock_roll_pitch : bool
+        UDMP only: give vehicle roll and pitch no share of the task (``W^-1 = 0``); the
+        restoring moments hold them level, and a 2 m arm turns small rolls into large
+        end-effector motion, so the weighted pseudoinverse would otherwise roll the hull.
+    """
+
+    where: ClassVar[str] = "options"
+
+    case: Literal[1, 2] = 1
+    r1: Annotated[Int, Field(ge=0, le=200)] = 1
+    cutoff_hz: Annotated[Float, Field(gt=0.0, lt=100.0)] | None = None
+    kp: Gain = 25.0
+    kd: Gain = 10.0
+    k_null: Gain = 2.0
+    k_posture: Gain = 1.0
+    damping: Gain = 0.1
+    drag_gain: Gain = 0.0
+    drag_scale: Annotated[Float, Field(gt=0.0)] = 1000.0
+    substeps: Annotated[Int, Field(ge=1, le=100)] = 4
+    route_residual: bool = True
+    blend_time: Annotated[Float, Field(gt=0.0, lt=100.0)] = 0.5
+    saturation_weights: bool = True
+    lock_roll_pitch: bool = True
+
+
+class PseudoinverseOptions(ClosedFormOptions):
+    """Options of ``pseudoinverse`` (no posture pull by default)."""
+
+    k_posture: Gain = 0.0
+
+
+class UDMPClosedFormOptions(ClosedFormOptions):
+    """Options of ``udmp-closed-form`` (null-space drag gradient on by default)."""
+
+    drag_gain: Gain = 2.0
+
+
+def _rates(value: Any) -> Any:
+    values = value if isinstance(value, list | tuple) else [value]
+    for x in values:
+        if isinstance(x, bool) or not isinstance(x, int | float) or not x > 0:
+            raise custom_error(
+                f"{HERE}: must be > 0 N/s, a number or one per actuator, got {fmt(x)}"
+            )
+    return [float(x) for x in value] if isinstance(value, list | tuple) else float(value)
+
+
+class NLPMethodOptions(DeclaredRoot):
+    """Options of ``udmp-nlp``.
+
+    Attributes
+    ----------
+    intervals
+        ``N`` (default ``min(100, ceil(duration / task.dt))``): the NLP grid, the plan's grid.
+    initial_guess
+        ``"ik"`` (default: the NLP's own kinematic guess), ``"udmp-closed-form"`` or
+        ``"pseudoinverse"`` (that closed-form plan on the same grid, primal warm start).
+    rate_limits
+        Thrust-rate limits: one number [N/s] for every actuator or a list of ``p``.
+    build
+        Build-time options of :class:`problems.NLPOptions` (``integrator``, ``jit``,
+        ``solver``, ...); a change rebuilds (cached on disk by content hash).
+    any other key
+        A solve-time setting of :class:`problems.NLPSettings` (``ee_tolerance`` [m],
+        ``roll_pitch_limit`` [rad], ``terminal_rest``, ``weights``, ``max_iter``, ``tol``,
+        ...): never rebuilds; validated by the solver's settings.
+    """
+
+    model_config = ConfigDict(extra="allow")
+    where: ClassVar[str] = "options"
+
+    intervals: Annotated[Int, Field(ge=4, le=2000)] | None = None
+    initial_guess: Literal["ik", "udmp-closed-form", "pseudoinverse"] = "ik"
+    rate_limits: (
+        Annotated[
+            Any,
+            PlainValidator(_rates),
+            WithJsonSchema(
+                {
+                    "oneOf": [
+                        {"type": "number", "exclusiveMinimum": 0},
+                        {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}},
+                    ]
+                }
+            ),
+        ]
+        | None
+    ) = None
+    build: dict[str, Any] | None = None
+
+    def settings(self) -> dict[str, Any]:
+        """The solve-time settings (every key that is not a method option)."""
+        return dict(self.model_extra or {})

@@ -1,0 +1,381 @@
+"""Answering request bodies, without Zenoh: :class:`RequestProcessor` and its :class:`Outcome`.
+
+The server (:mod:`service.server`) hands each body to a processor, on a thread of its
+pool or in a worker process (one processor per process, built by :func:`init_worker`).
+A processor caches robots, their dynamics and named tasks, decodes the request with the
+declared models (:mod:`planner.requests`), plans or checks it within its time budget, and
+encodes the reply; it never raises: errors become error outcomes.
+
+Time budget
+-----------
+``allowed_planning_time`` (default ``default_planning_time``) counts from receipt at the
+server: queueing time is part of it. The rest is passed to the planner as its budget; a
+request whose budget is spent before planning starts, or whose plan comes back after it,
+is answered ``timed_out``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import threading
+import time
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import models
+import planner
+from models.errors import InvalidRequestError, PlanningTimeout, UnknownNameError
+from planner.requests import MAX_PLANNING_TIME
+from service import wire
+from service.errors import ServiceError
+
+__all__ = ["Outcome", "RequestProcessor", "init_worker", "process_in_worker", "warm_worker"]
+
+log = logging.getLogger(__name__)
+
+_TASK_CACHE_SIZE = 64
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """The result of processing one request, before it goes on the wire.
+
+    Attributes
+    ----------
+    ok
+        True for a normal reply, False for an error reply.
+    body
+        The JSON body (UTF-8 bytes).
+    code
+        ``"ok"`` or the error code.
+    fields
+        What the log line reports: id, robot, task, method.
+    """
+
+    ok: bool
+    body: bytes
+    code: str
+    fields: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def error(cls, exc: BaseException, fields: dict[str, Any] | None = None) -> Outcome:
+        fields = fields or {}
+        return cls(False, wire.encode_error(exc, fields.get("id")), wire.wire_code(exc), fields)
+
+
+class RequestProcessor:
+    """Answers request bodies without Zenoh; caches robots, dynamics and named tasks.
+
+    One instance per server (thread pool) or per worker process (process pool); the
+    caches are per instance, guarded by locks (workers share them).
+
+    Parameters
+    ----------
+    robots
+        Robot preset names (or TOML paths) served; default all presets. Requests name
+        robots, never paths.
+    default_planning_time
+        Budget [s] for requests without ``allowed_planning_time``.
+    max_task_duration
+        Longest task accepted [s].
+    max_intervals
+        Most planning grid intervals (``duration / dt``) accepted. Both guard the problem
+        size before any solver is built.
+    limits
+        Wire size limits.
+    serialize_gil_bound
+        Plan the closed-form methods one at a time (a lock; waiting counts against the
+        request's budget). They hold the GIL: two of them on two threads took twice as
+        long each, halving throughput (``benchmarks/service.py``). NLP solves (IPOPT
+        releases the GIL) are not serialised. For thread pools; off in worker processes.
+    """
+
+    def __init__(
+        self,
+        robots: Sequence[str] | None = None,
+        default_planning_time: float = 60.0,
+        max_task_duration: float = 3600.0,
+        max_intervals: int = 100_000,
+        limits: wire.WireLimits = wire.DEFAULT_LIMITS,
+        serialize_gil_bound: bool = False,
+    ) -> None:
+        if not (math.isfinite(default_planning_time) and default_planning_time > 0.0):
+            raise InvalidRequestError(
+                f"default_planning_time = {default_planning_time}: must be > 0 s",
+                field="default_planning_time",
+            )
+        self.default_planning_time = float(min(default_planning_time, MAX_PLANNING_TIME))
+        self.max_task_duration = float(max_task_duration)
+        self.max_intervals = int(max_intervals)
+        self.limits = limits
+        self.robot_sources = list(robots) if robots is not None else None
+        self._lock = threading.Lock()
+        self._robots: dict[str, Any] = {}  # source -> Robot
+        self._names: dict[str, str] | None = None  # name -> source
+        self._dynamics: dict[str, Any] = {}  # name -> Dynamics
+        self._build_locks: dict[str, threading.Lock] = {}
+        self._tasks: OrderedDict[str, Any] = OrderedDict()  # canonical spec -> Task
+        self.serialize_gil_bound = bool(serialize_gil_bound)
+        self._gil_bound = threading.Lock()  # one closed-form plan at a time (see above)
+
+    def settings(self) -> dict[str, Any]:
+        """Constructor arguments (to build the same processor in a worker process)."""
+        return {
+            "robots": self.robot_sources,
+            "default_planning_time": self.default_planning_time,
+            "max_task_duration": self.max_task_duration,
+            "max_intervals": self.max_intervals,
+            "limits": self.limits,
+            "serialize_gil_bound": self.serialize_gil_bound,
+        }
+
+    # ----------------------------------------------------------------- caches
+    def _load(self, source: str) -> Any:
+        with self._lock:
+            hit = self._robots.get(source)
+        if hit is None:
+            robot = models.load_robot(source)
+            with self._lock:
+                hit = self._robots.setdefault(source, robot)
+        return hit
+
+    def _allowed(self) -> dict[str, str]:
+        if self.robot_sources is None:
+            return {n: n for n in models.list_robots()}
+        if self._names is None:
+            names = {self._load(src).name: src for src in self.robot_sources}
+            with self._lock:
+                self._names = names
+        return self._names
+
+    def robot_names(self) -> list[str]:
+        """Names of the robots served."""
+        return sorted(self._allowed())
+
+    def robot(self, name: str) -> Any:
+        """The cached ``models.Robot`` of a served name.
+
+        Raises
+        ------
+        UnknownNameError
+            Not one of :meth:`robot_names`.
+        """
+        allowed = self._allowed()
+        if name not in allowed:
+            raise UnknownNameError(
+                f"robot {name!r} is not served here; robots: {sorted(allowed)}", field="robot"
+            )
+        return self._load(allowed[name])
+
+    def dynamics(self, name: str) -> Any:
+        """The cached ``models.Dynamics`` of a served robot (built once per robot)."""
+        robot = self.robot(name)
+        with self._lock:
+            hit = self._dynamics.get(name)
+            lock = self._build_locks.setdefault(name, threading.Lock())
+        if hit is not None:
+            return hit
+        with lock:  # one build per robot even when several workers ask at once
+            with self._lock:
+                hit = self._dynamics.get(name)
+            if hit is None:
+                hit = models.Dynamics(robot)
+                with self._lock:
+                    self._dynamics[name] = hit
+        return hit
+
+    def task(self, spec: str | dict[str, Any]) -> Any:
+        """``planner.load_task(spec)``; named tasks are cached (LRU of 64 by name+params)."""
+        if isinstance(spec, dict) and "name" not in spec:
+            return planner.load_task(spec)  # waypoints / samples: not cached
+        key = json.dumps(spec, sort_keys=True)
+        with self._lock:
+            hit = self._tasks.get(key)
+            if hit is not None:
+                self._tasks.move_to_end(key)
+                return hit
+        task = planner.load_task(spec)
+        with self._lock:
+            self._tasks[key] = task
+            while len(self._tasks) > _TASK_CACHE_SIZE:
+                self._tasks.popitem(last=False)
+        return task
+
+    # ----------------------------------------------------------------- requests
+    def process(self, kind: str, payload: bytes, received: float | None = None) -> Outcome:
+        """Answer one request body.
+
+        Parameters
+        ----------
+        kind
+            ``"plan"``, ``"check"``, ``"robots"`` or ``"tasks"``.
+        payload
+            The request body.
+        received
+            ``time.monotonic()`` at receipt (default now); the time budget counts from it.
+
+        Returns
+        -------
+        Outcome
+            Never raises: errors become error outcomes (internal ones are logged).
+        """
+        received = time.monotonic() if received is None else received
+        fields: dict[str, Any] = {"id": None, "robot": None, "task": None, "method": None}
+        try:
+            if kind == "plan":
+                body = self._plan(payload, received, fields)
+            elif kind == "check":
+                body = self._check(payload, received, fields)
+            elif kind == "robots":
+                body = wire.dumps(self.robots_body())
+            elif kind == "tasks":
+                body = wire.dumps(self.tasks_body())
+            else:
+                raise UnknownNameError(f"unknown query {kind!r}", field="key")
+        except Exception as exc:
+            if wire.wire_code(exc) == "internal":
+                log.exception("internal error on %s request id=%s", kind, fields["id"])
+            return Outcome.error(exc, fields)
+        return Outcome(True, body, "ok", fields)
+
+    def _plan(self, payload: bytes, received: float, fields: dict[str, Any]) -> bytes:
+        req = wire.decode_plan_request(payload, limits=self.limits)
+        fields.update(id=req.id, robot=req.robot, task=req.task_label, method=req.method)
+        robot = self.robot(req.robot)
+        budget = req.allowed_planning_time or self.default_planning_time
+        task = self.task(req.task.to_spec())
+        duration, dt = float(task.duration), float(task.dt)
+        if not duration <= self.max_task_duration:
+            raise InvalidRequestError(
+                f"task duration {duration:g} s exceeds this service's limit of "
+                f"{self.max_task_duration:g} s",
+                field="task",
+            )
+        if not duration / dt <= self.max_intervals:
+            raise InvalidRequestError(
+                f"task grid of {duration / dt:.0f} intervals (duration {duration:g} s, dt "
+                f"{dt:g} s) exceeds this service's limit of {self.max_intervals}",
+                field="task",
+            )
+        dynamics = self.dynamics(req.robot)
+        serialize = self.serialize_gil_bound and planner.get_method(req.method).holds_gil
+        wait = budget - (time.monotonic() - received)
+        if serialize and not (wait > 0.0 and self._gil_bound.acquire(timeout=wait)):
+            raise PlanningTimeout(
+                f"allowed_planning_time = {budget:g} s ran out waiting for a closed-form "
+                f"planner ({time.monotonic() - received:.3f} s after receipt)",
+                field="allowed_planning_time",
+            )
+        try:
+            started = time.monotonic()
+            remaining = budget - (started - received)
+            if remaining <= 0.0:
+                raise PlanningTimeout(
+                    f"allowed_planning_time = {budget:g} s ran out before planning started "
+                    f"({started - received:.3f} s after receipt)",
+                    field="allowed_planning_time",
+                )
+            plan = planner.plan_request(
+                req, robot=robot, dynamics=dynamics, task=task, time_budget=remaining
+            )
+        finally:
+            if serialize:
+                self._gil_bound.release()
+        done = time.monotonic()
+        if done - received > budget:
+            raise PlanningTimeout(
+                f"planning took {done - received:.3f} s from receipt, over "
+                f"allowed_planning_time = {budget:g} s",
+                field="allowed_planning_time",
+            )
+        timing = {"queue": started - received, "plan": done - started}
+        timing["total"] = time.monotonic() - received
+        return wire.encode_plan_reply(plan, request_id=req.id, timing=timing)
+
+    def _check(self, payload: bytes, received: float, fields: dict[str, Any]) -> bytes:
+        from service.check import check_reference
+
+        req = wire.decode_check_request(payload, limits=self.limits)
+        ref = req.reference
+        fields.update(id=req.id, robot=req.robot, task=f"reference[{ref.t.size}]", method="check")
+        robot = self.robot(req.robot)
+        if ref.q.shape[1] != robot.n_dof:
+            raise InvalidRequestError(
+                f"reference.q has {ref.q.shape[1]} columns; robot {robot.name!r} has "
+                f"n_dof = {robot.n_dof}",
+                field="reference.q",
+            )
+        dynamics = self.dynamics(req.robot)
+        started = time.monotonic()
+        result = check_reference(
+            robot,
+            ref.t,
+            ref.q,
+            ref.w,
+            ref.w_dot,
+            faults=req.fault_pairs(),
+            actuator_limits=req.actuator_limits,
+            dynamics=dynamics,
+        )
+        done = time.monotonic()
+        body: dict[str, Any] = {"schema": wire.CHECK_REPLY, "id": req.id, "robot": robot.name}
+        for key, value in result.items():
+            body[key] = wire.encode_array(value) if key in ("tau", "F", "unmet") else value
+        body["timing"] = {
+            "queue": started - received,
+            "check": done - started,
+            "total": time.monotonic() - received,
+        }
+        return wire.dumps(wire.to_jsonable(body))
+
+    def robots_body(self) -> dict[str, Any]:
+        """The ``robots-reply/1`` body: name, sizes, actuators and limits per robot."""
+        robots = []
+        for name in self.robot_names():
+            r = self.robot(name)
+            robots.append(
+                {
+                    "name": r.name,
+                    "n_dof": int(r.n_dof),
+                    "n_actuators": int(r.n_actuators),
+                    "dof_names": list(r.dof_names),
+                    "actuator_names": list(r.actuator_names),
+                    "actuator_limits": wire.to_jsonable(r.actuator_limits),
+                    "home_q": wire.to_jsonable(r.home_q),
+                }
+            )
+        return {"schema": wire.ROBOTS_REPLY, "robots": robots}
+
+    def tasks_body(self) -> dict[str, Any]:
+        """The ``tasks-reply/1`` body: the named tasks and the planning methods."""
+        return {
+            "schema": wire.TASKS_REPLY,
+            "tasks": list(planner.list_tasks()),
+            "methods": list(planner.method_names()),
+        }
+
+
+# Worker-process side of the process pool. Each spawned worker builds its own processor
+# (its caches) once, in the pool initializer; nothing of it is shared between processes.
+_worker_processor: RequestProcessor | None = None
+
+
+def init_worker(settings: dict[str, Any]) -> None:
+    global _worker_processor
+    _worker_processor = RequestProcessor(**settings)
+
+
+def warm_worker() -> int:
+    import os
+
+    return os.getpid()
+
+
+def process_in_worker(kind: str, payload: bytes, received: float) -> Outcome:
+    if _worker_processor is None:  # pragma: no cover - the initializer always runs first
+        return Outcome.error(ServiceError("worker process not initialised"))
+    return _worker_processor.process(kind, payload, received)
