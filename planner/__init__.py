@@ -8,11 +8,18 @@
 
 from planner.api import METHODS, plan
 from planner.compare import Scenario, list_scenarios, load_scenario, run_comparison
-from planner.fourier import FourierSeries, fourier_series, frequency_split
 from planner.metrics import plan_metrics
 from planner.plan_result import Plan
 from planner.simulate import ClosedLoop, Rollout, simulate
-from planner.tasks import Task, list_tasks, load_task, parabolic_blend_path
+from planner.tasks import (
+    FourierSeries,
+    Task,
+    fourier_series,
+    frequency_split,
+    list_tasks,
+    load_task,
+    parabolic_blend_path,
+)
 
 __all__ = [
     "METHODS",

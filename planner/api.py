@@ -17,10 +17,9 @@ from planner.closed_form import (
     udmp_weights,
 )
 from planner.feedforward import feedforward_forces
-from planner.fourier import frequency_split
 from planner.metrics import plan_metrics
 from planner.plan_result import Plan
-from planner.tasks import Task, load_task
+from planner.tasks import Task, frequency_split, load_task
 
 __all__ = ["METHODS", "plan", "resolve_start_state"]
 

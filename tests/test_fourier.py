@@ -1,4 +1,4 @@
-"""Fourier series and frequency split (planner.fourier) against mathematics."""
+"""Fourier series and frequency split (planner.tasks.fourier, .split) against mathematics."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from models.errors import InvalidRequestError
-from planner.fourier import (
+from planner.tasks import (
     DEFAULT_CUTOFF_HZ,
     FourierSeries,
     LowPassBand,
@@ -16,8 +16,8 @@ from planner.fourier import (
     frequency_split,
     gaussian_sigma,
     harmonic_cutoff,
+    load_task,
 )
-from planner.tasks import load_task
 
 # tolerances, one table
 TOL = {
