@@ -57,7 +57,7 @@ def fd_errors(curve, t: np.ndarray, h: float) -> list[float]:
 
 def joint_limits(path: PiecewisePolynomial) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Left and right limits of derivatives 0..3 at the interior joints, from the coefficients."""
-    c, h = path.coeffs, np.diff(path.breaks)
+    c, h = path.ppoly.c[::-1].transpose(1, 0, 2), np.diff(path.breaks)  # (n, degree + 1, m)
     left, right = [], []
     for d in range(4):
         if d >= c.shape[1]:

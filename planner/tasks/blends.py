@@ -145,4 +145,4 @@ def parabolic_blend_path(
     add(b0, t[-1], line(n - 1, b0), v[-1], -0.5 * v[-1] / tb[-1])
     # tiny rounding at the joints: the breaks must be strictly increasing and end at t[-1]
     breaks[-1] = float(t[-1])
-    return PiecewisePolynomial(np.array(breaks), np.array(coeffs))
+    return PiecewisePolynomial.from_pieces(np.array(breaks), np.array(coeffs))

@@ -50,10 +50,10 @@ series in ``task.fourier`` and the warp in ``task.time_warp``.
 from __future__ import annotations
 
 import copy
-import math
 from typing import Any
 
 import numpy as np
+from numpy.polynomial import Polynomial
 
 from models._arrays import readonly
 from models.errors import UnknownNameError
@@ -197,14 +197,14 @@ def square(
         for j, (cx, cy) in enumerate(one):
             breaks.append(c * period + (j + 1) * 0.5 * L)
             coeffs.append(np.array([[cx[0], cy[0], 0.0], [cx[1], cy[1], 0.0]]))
-    raw_abs = PiecewisePolynomial(np.array(breaks), np.array(coeffs))
+    raw_abs = PiecewisePolynomial.from_pieces(np.array(breaks), np.array(coeffs))
     n_samples = max(_SQUARE_FFT_SAMPLES, 64 * harmonics)
     series = fourier_series(lambda t: raw_abs.evaluate(t), period, harmonics, n_samples=n_samples)
     shift = series.evaluate(0.0)[0]
     series = series.shifted(-shift)
     raw_c = np.array(coeffs)
     raw_c[:, 0, :] -= shift
-    raw = PiecewisePolynomial(raw_abs.breaks, raw_c)
+    raw = PiecewisePolynomial.from_pieces(raw_abs.breaks, raw_c)
     wt = 0.5 * L * np.arange(4 * cycles + 1)
     wp = raw_abs.evaluate(wt) - raw_abs.evaluate(0.0)
     return _periodic_task(
@@ -233,16 +233,6 @@ def _pad(c: np.ndarray, deg: int = _DEG) -> np.ndarray:
     return out
 
 
-def _affine_compose(c: np.ndarray, alpha: float, beta: float) -> np.ndarray:
-    """Coefficients (ascending in tau) of ``sum_k c_k (alpha + beta tau)^k``."""
-    deg = len(c) - 1
-    out = np.zeros(deg + 1)
-    for k, ck in enumerate(c):
-        for j in range(k + 1):
-            out[j] += ck * math.comb(k, j) * alpha ** (k - j) * beta**j
-    return out
-
-
 def _trapezoid_move(
     t_start: float, T: float, fraction: float, smooth: bool
 ) -> tuple[list[float], list[np.ndarray]]:
@@ -255,20 +245,17 @@ def _trapezoid_move(
     ta = fraction * T
     v = 1.0 / (T - ta)
     if smooth:
-        ramp = np.array(
-            [v * ta * s / ta**k for k, s in enumerate(SMOOTHSTEP_INTEGRAL.coef)]
-        )  # s(tau)
+        S = SMOOTHSTEP_INTEGRAL.coef
+        ramp = Polynomial([v * ta * s / ta**k for k, s in enumerate(S)])  # s(tau)
     else:
-        ramp = np.array([0.0, 0.0, 0.5 * v / ta])
-    # deceleration: s(tau) = 1 - ramp(ta - tau)
-    dec = -_affine_compose(_pad(ramp), ta, -1.0)
-    dec[0] += 1.0
-    pieces = [_pad(ramp)]
+        ramp = Polynomial([0.0, 0.0, 0.5 * v / ta])
+    dec = 1.0 - ramp(Polynomial([ta, -1.0]))  # deceleration: s(tau) = 1 - ramp(ta - tau)
+    pieces = [_pad(ramp.coef)]
     breaks = [t_start, t_start + ta]
     if T - 2.0 * ta > 1e-12 * T:
         pieces.append(_pad(np.array([0.5 * v * ta, v])))
         breaks.append(t_start + T - ta)
-    pieces.append(dec)
+    pieces.append(_pad(dec.coef))
     breaks.append(t_start + T)
     return breaks, pieces
 
@@ -300,7 +287,7 @@ def _moves_path(
             breaks.extend(br[1:])
             p = p + dvec
         t += T
-    return PiecewisePolynomial(np.array(breaks), np.array(coeffs))
+    return PiecewisePolynomial.from_pieces(np.array(breaks), np.array(coeffs))
 
 
 def _rest_to_rest_task(name: str, moves: list, fraction: float, dt: float, params: dict) -> Task:

@@ -17,6 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from models._arrays import readonly
 from planner.tasks.blends import blend_json, parabolic_blend_path
@@ -25,6 +26,9 @@ from planner.tasks.curves import PiecewisePolynomial, polyline
 from planner.tasks.task import Task
 
 __all__ = ["check_boundary", "cubic_spline_path", "default_dt", "sample_task", "waypoint_task"]
+
+# boundary name -> scipy bc_type: "rest" is the clamped spline with zero end velocity
+_BOUNDARIES = {"natural": "natural", "rest": "clamped"}
 
 
 def default_dt(duration: float) -> float:
@@ -43,14 +47,12 @@ def check_boundary(boundary: Any, field: str) -> None:
 def cubic_spline_path(
     times: Any, points: Any, boundary: str = "natural", *, field: str = "samples"
 ) -> PiecewisePolynomial:
-    """C2 cubic spline through samples ``(t_i, p_i)`` [s, m], (numpy only, tridiagonal solve).
+    """C2 cubic spline through samples ``(t_i, p_i)`` [s, m] (scipy's ``CubicSpline``).
 
-    Second derivatives ``M_i`` solve ``h_{i-1} M_{i-1} + 2 (h_{i-1} + h_i) M_i + h_i M_{i+1} =
-    6 (delta_i - delta_{i-1})`` with ``delta_i = (p_{i+1} - p_i) / h_i``, closed by
-    ``boundary="natural"`` (``M_0 = M_n = 0``) or ``"rest"`` (zero velocity at both ends:
-    ``2 h_0 M_0 + h_0 M_1 = 6 delta_0``, ``h_{n-1} M_{n-1} + 2 h_{n-1} M_n = -6 delta_{n-1}``).
-    The spline interpolates every sample exactly; its jerk is
-    piecewise constant.
+    The cubic pieces join with equal position, velocity and acceleration at every sample
+    and interpolate every sample exactly; the jerk is piecewise constant. The two end
+    conditions close the system: ``boundary="natural"`` gives zero acceleration at both
+    ends, ``"rest"`` zero velocity at both ends (scipy's ``bc_type="clamped"``).
 
     Parameters
     ----------
@@ -66,41 +68,7 @@ def cubic_spline_path(
     t = valid_times(times, f"{field}.t")
     p = valid_points(points, f"{field}.p", t.shape[0])
     check_boundary(boundary, field)
-    n = t.shape[0] - 1
-    h = np.diff(t)
-    delta = np.diff(p, axis=0) / h[:, None]  # (n, 3)
-    # tridiagonal system over M_0..M_n: sub (lower), diag, sup (upper), rhs
-    lower = np.zeros(n + 1)
-    diag = np.ones(n + 1)
-    upper = np.zeros(n + 1)
-    rhs = np.zeros((n + 1, 3))
-    if n >= 2:
-        lower[1:n] = h[:-1]
-        diag[1:n] = 2.0 * (h[:-1] + h[1:])
-        upper[1:n] = h[1:]
-        rhs[1:n] = 6.0 * (delta[1:] - delta[:-1])
-    if boundary == "rest":
-        diag[0], upper[0], rhs[0] = 2.0 * h[0], h[0], 6.0 * delta[0]
-        lower[n], diag[n], rhs[n] = h[-1], 2.0 * h[-1], -6.0 * delta[-1]
-    # Thomas algorithm (diagonally dominant)
-    cp = np.zeros(n + 1)
-    dp = np.zeros((n + 1, 3))
-    cp[0] = upper[0] / diag[0]
-    dp[0] = rhs[0] / diag[0]
-    for i in range(1, n + 1):
-        den = diag[i] - lower[i] * cp[i - 1]
-        cp[i] = upper[i] / den
-        dp[i] = (rhs[i] - lower[i] * dp[i - 1]) / den
-    M = np.zeros((n + 1, 3))
-    M[n] = dp[n]
-    for i in range(n - 1, -1, -1):
-        M[i] = dp[i] - cp[i] * M[i + 1]
-    c = np.zeros((n, 4, 3))
-    c[:, 0] = p[:-1]
-    c[:, 1] = delta - h[:, None] * (2.0 * M[:-1] + M[1:]) / 6.0
-    c[:, 2] = 0.5 * M[:-1]
-    c[:, 3] = (M[1:] - M[:-1]) / (6.0 * h[:, None])
-    return PiecewisePolynomial(t, c)
+    return PiecewisePolynomial(CubicSpline(t, p, axis=0, bc_type=_BOUNDARIES[boundary]))
 
 
 def waypoint_task(
