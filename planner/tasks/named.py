@@ -113,6 +113,16 @@ def task_parameters(name: str) -> dict[str, Any]:
     return copy.deepcopy(_DEFAULTS[name])
 
 
+def _named_fields(name: str, params: dict) -> dict[str, Any]:
+    """The Task fields every named task fills alike: name, description, spec, parameters."""
+    return dict(
+        name=name,
+        description=_DESCRIPTIONS[name],
+        spec={"name": name, "params": copy.deepcopy(params)},
+        param_values=copy.deepcopy(params),
+    )
+
+
 # ------------------------------------------------------------------ periodic: square, circle
 
 
@@ -128,14 +138,7 @@ def _periodic_task(
 ) -> Task:
     """``cycles`` periods of ``series``, time-warped when ``ramp_time > 0``."""
     D = cycles * series.period
-    common = dict(
-        name=name,
-        dt=dt,
-        fourier=series,
-        description=_DESCRIPTIONS[name],
-        spec={"name": name, "params": copy.deepcopy(params)},
-        param_values=copy.deepcopy(params),
-    )
+    common = dict(_named_fields(name, params), dt=dt, fourier=series)
     if ramp_time > 0.0:
         warp = TimeWarp(D, ramp_time)
         if waypoints is not None:
@@ -299,15 +302,12 @@ def _rest_to_rest_task(name: str, moves: list, fraction: float, dt: float, param
         ends.append(ends[-1] + T)
         pts.append(pts[-1] + (0.0 if delta is None else np.asarray(delta, dtype=np.float64)))
     return Task(
-        name=name,
         duration=float(smooth.breaks[-1]),
         dt=dt,
         reference=smooth,
         raw=raw,
         waypoints=(readonly(ends), readonly(pts)),
-        description=_DESCRIPTIONS[name],
-        spec={"name": name, "params": copy.deepcopy(params)},
-        param_values=copy.deepcopy(params),
+        **_named_fields(name, params),
     )
 
 
