@@ -8,7 +8,7 @@ from the modal analysis, plus the null-space drag gradient (``drag_gain``, eqs. 
 
 from __future__ import annotations
 
-from planner.fourier import frequency_split
+from planner.tasks import frequency_split
 from planner.methods._closed_form import closed_form_result, udmp_weights
 from planner.methods.base import MethodResult, PlanningMethod
 from planner.methods.context import PlanningContext
