@@ -21,7 +21,7 @@ from models.errors import (
 from models.hydrodynamics import lamb_k_factors
 from models.modal import ModalAnalysis, modal_analysis
 from models.robot import Joint, Link, Robot, Thruster, Vehicle, list_robots, load_robot, parse_robot
-from models.thruster_dynamics import (
+from models.thrusters import (
     THRUSTER_MODEL_KINDS,
     FirstOrderThruster,
     HealeyThruster,
@@ -29,7 +29,7 @@ from models.thruster_dynamics import (
     ThrusterParams,
     make_thruster_model,
 )
-from models.thruster_dynamics import list_presets as list_thruster_presets
+from models.thrusters import list_presets as list_thruster_presets
 
 __all__ = [
     "THRUSTER_MODEL_KINDS",

@@ -16,7 +16,7 @@ Continuous right-hand side::
     s'    = thruster_rhs(s, F_c,t, u_a)
 
 ``u_a = d_i . (nu_1 + nu_2 x r_i) = (E_t^T nu)_i`` is the thruster's velocity along its own
-thrust direction (the inflow convention of :mod:`models.thruster_dynamics`).
+thrust direction (the inflow convention of :mod:`models.thrusters.healey`).
 One plant period is ``n_sub`` RK4 steps unrolled in one Function (``plant_period``).
 """
 
@@ -29,7 +29,7 @@ import numpy as np
 
 from models.dynamics import Dynamics
 from models.robot import Robot
-from models.thruster_dynamics import ThrusterParams, make_thruster_model
+from models.thrusters import ThrusterParams, make_thruster_model
 
 __all__ = ["build_controller", "build_plant", "build_saturation_terms", "perturbed_robot"]
 

@@ -1,115 +1,24 @@
-"""Tests of models.thruster_dynamics: Healey model (paper eqs. 44-49), first-order, ideal."""
+"""Tests of models.thrusters.healey: the Healey model (paper eqs. 44-49) and its Functions."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 
 import casadi as ca
 import numpy as np
 import pytest
-
-from models.errors import InvalidRequestError, RobotDescriptionError, UnknownNameError
-from models.thruster_dynamics import (
-    THRUSTER_MODEL_KINDS,
-    FirstOrderThruster,
-    HealeyThruster,
-    IdealThruster,
-    ThrusterParams,
-    list_presets,
-    make_thruster_model,
+from thruster_helpers import (
+    PRESETS,
+    TOL,
+    blade_reference,
+    max_stable_dt,
+    reference_speed_closed_form,
+    rise_time,
 )
 
-PRESETS = ("tecnadyne-2010", "odin-27n")
-
-# Tolerances in one place (what each bounds, and the value measured when written).
-TOL = {
-    # |F_act - F_cmd| / F_max over -F_max..F_max at u = 0 (measured 2.1e-4, both presets)
-    "steady_abs": 3e-4,
-    # |F_act - F_cmd| / |F_cmd| for 1 % <= |F_cmd| / F_max <= 1 (measured 2.1e-4)
-    "steady_rel": 3e-4,
-    # 63 % rise time band [s] for steps of 1 % .. 100 % of F_max (measured 0.095 .. 0.142)
-    "rise_band": (0.08, 0.3),
-    # first-order time constant vs measured full-step rise time (measured 0.100 / 0.104 s)
-    "time_constant_rel": 0.1,
-    # RK4: ratio of successive differences when halving dt (theory 16; measured 15-18.5)
-    "rk4_ratio": (12.0, 20.0),
-    # energy balance, relative (trapezoid quadrature on a 0.5 ms grid)
-    "energy_rel": 2e-3,
-    # one healey_step call [s] (measured ~22 us for n = 1, ~41 us for n = 8)
-    "step_time": 1e-3,
-}
-
-
-def _reference_speed_closed_form(p: ThrusterParams, F: np.ndarray) -> np.ndarray:
-    """Eq. 44 without smoothing."""
-    return np.sign(F) * np.sqrt(np.abs(F) / p.alpha2)
-
-
-def _blade_reference(p: ThrusterParams, Omega: np.ndarray, u: np.ndarray):
-    """Eqs. 48-49 written with atan2, as in Healey et al. (independent of the module)."""
-    a = 0.7 * p.radius * Omega
-    V2 = a**2 + u**2
-    theta = np.arctan2(u, a)
-    alpha = p.pitch - theta
-    L = 0.5 * p.rho * p.duct_area * V2 * p.C_L * np.sin(2 * alpha)
-    D = 0.5 * p.rho * p.duct_area * V2 * p.C_D * (1 - np.cos(2 * alpha))
-    T = L * np.cos(theta) - D * np.sin(theta)
-    Q = 0.7 * p.radius * (L * np.sin(theta) + D * np.cos(theta))
-    return T, Q, np.sqrt(V2)
-
-
-# ---------------------------------------------------------------------------------------
-# Parameters and presets
-# ---------------------------------------------------------------------------------------
-def test_presets_listed_with_paper_numbers():
-    assert list_presets() == ["odin-27n", "tecnadyne-2010"]
-    assert ThrusterParams.list_presets() == list_presets()
-    tec = ThrusterParams.preset("tecnadyne-2010")
-    assert tec.radius == pytest.approx(0.102)  # 0.204 m propeller [paper 6.2]
-    assert tec.max_thrust == 580.0
-    assert ThrusterParams.preset("odin-27n").max_thrust == 27.0
-    with pytest.raises(UnknownNameError) as err:
-        ThrusterParams.preset("tecnadyne-9999")
-    assert "odin-27n" in str(err.value) and "tecnadyne-2010" in str(err.value)
-
-
-@pytest.mark.parametrize("name", PRESETS)
-def test_alpha2_closed_form_and_blade_consistency(name):
-    p = ThrusterParams.preset(name)
-    alpha2 = p.rho * p.duct_area * p.radius**2 * p.efficiency**2 * math.tan(p.pitch) ** 2
-    assert p.alpha2 == pytest.approx(alpha2, rel=1e-14)
-    # the presets are built so that the rated speed gives the rated thrust
-    assert p.alpha2 * p.max_speed**2 == pytest.approx(p.max_thrust, rel=1e-12)
-    assert 0.3 < p.efficiency < 0.8
-    # at u = 0 the blade model reproduces alpha_2 and alpha_1 (theta = 0)
-    T, Q, _ = _blade_reference(p, np.array([p.max_speed]), np.array([0.0]))
-    assert T[0] == pytest.approx(p.max_thrust, rel=1e-12)
-    assert Q[0] / T[0] == pytest.approx(p.alpha1, rel=1e-12)
-
-
-def test_replace_rederives_blade_coefficients():
-    p = dataclasses.replace(ThrusterParams.preset("tecnadyne-2010"), efficiency=0.6)
-    assert p.alpha2 > ThrusterParams.preset("tecnadyne-2010").alpha2
-    assert (p.C_L, p.C_D) == p.consistent_blade_coefficients()
-    F = np.array([0.2, 0.9]) * p.max_thrust
-    ss = HealeyThruster(p, 2).steady_state(F)
-    assert np.max(np.abs(ss.thrust_error) / F) <= TOL["steady_rel"]
-
-
-def test_params_validation_names_field_and_range():
-    p = ThrusterParams.preset("tecnadyne-2010")
-    kwargs = {f: getattr(p, f) for f in p.__dataclass_fields__ if f != "notes"}
-    with pytest.raises(RobotDescriptionError) as err:
-        ThrusterParams(**{**kwargs, "rho": -1.0})
-    assert err.value.field == "thruster_params.rho" and "(0, inf)" in str(err.value)
-    with pytest.raises(RobotDescriptionError) as err:
-        ThrusterParams(**{**kwargs, "efficiency": 1.5})
-    assert err.value.field == "thruster_params.efficiency"
-    with pytest.raises(RobotDescriptionError) as err:
-        ThrusterParams(**{**kwargs, "max_current": 5.0})  # rated point needs 8.8 A
-    assert err.value.field == "thruster_params.max_current" and "8.83" in str(err.value)
+from models.errors import InvalidRequestError
+from models.thrusters import FirstOrderThruster, HealeyThruster, IdealThruster, ThrusterParams
 
 
 # ---------------------------------------------------------------------------------------
@@ -121,7 +30,7 @@ def test_reference_speed_eq44_closed_form(name):
     m = HealeyThruster(p, 1)
     F = np.concatenate([-np.geomspace(1e-2, 1.0, 20), np.geomspace(1e-2, 1.0, 20)])
     F = F * p.max_thrust
-    exact = _reference_speed_closed_form(p, F)
+    exact = reference_speed_closed_form(p, F)
     got = m.reference_speed(F[:, None])[:, 0]
     bound = p.eps_F**2 / (4 * F**2) + 1e-14  # smoothing error (module doc)
     assert np.all(np.abs(got / exact - 1.0) <= bound)
@@ -141,7 +50,7 @@ def test_blade_model_matches_atan2_form_in_all_quadrants(name):
     m = HealeyThruster(p, n)
     Omega = rng.uniform(-1.2, 1.2, n) * p.max_speed
     u = rng.uniform(-3.0, 3.0, n)
-    T_ref, Q_ref, V = _blade_reference(p, Omega, u)
+    T_ref, Q_ref, V = blade_reference(p, Omega, u)
     V_s = np.sqrt(V**2 + p.eps_v**2)
     out = m.evaluate(Omega, np.zeros(n), u)
     # the polynomial (double-angle) form equals the atan2 form, with V -> V_s
@@ -199,7 +108,7 @@ def test_steady_state_without_friction_feedforward_matches_prediction(name):
     p = ThrusterParams(**{**kwargs, "friction_feedforward": False})
     F = np.array([0.1, 0.5, 1.0]) * p.max_thrust
     ss = HealeyThruster(p, 3).steady_state(F)
-    Om = _reference_speed_closed_form(p, F)
+    Om = reference_speed_closed_form(p, F)
     dOm = -p.friction * Om / (p.feedback_gain + p.friction + 2 * p.alpha1 * p.alpha2 * Om)
     predicted = 2 * dOm / Om  # relative thrust error, first order
     got = ss.thrust_error / F
@@ -250,7 +159,7 @@ def test_step_rise_time_realistic(name):
     p = ThrusterParams.preset(name)
     fractions = np.array([0.01, 0.1, 0.5, 1.0])
     m = HealeyThruster(p, fractions.size)
-    t63 = m.rise_time(fractions * p.max_thrust, dt=1e-3)
+    t63 = rise_time(m, fractions * p.max_thrust, dt=1e-3)
     lo, hi = TOL["rise_band"]
     assert np.all((t63 > lo) & (t63 < hi)), t63
     # small commands are slower (feedback only) than large ones (torque feed-forward)
@@ -258,7 +167,7 @@ def test_step_rise_time_realistic(name):
     # the first-order equivalent uses the full-step rise time
     assert p.time_constant == pytest.approx(t63[-1], rel=TOL["time_constant_rel"])
     # reverse steps are mirror images
-    assert m.rise_time(-fractions * p.max_thrust, dt=1e-3) == pytest.approx(t63, rel=1e-9)
+    assert rise_time(m, -fractions * p.max_thrust, dt=1e-3) == pytest.approx(t63, rel=1e-9)
 
 
 def test_rk4_step_is_fourth_order():
@@ -283,7 +192,7 @@ def test_rk4_step_is_fourth_order():
     x1 = m.step(0.0, 0.5 * p.max_thrust, 0.01)
     assert x1[0] == float(m.step_function(0.0, 0.5 * p.max_thrust, 0.0, 0.01))
     assert 0.0 < x1[0] < m.reference_speed(0.5 * p.max_thrust)
-    assert m.max_stable_dt() > 0.02  # documented RK4 limit for the simulator's step
+    assert max_stable_dt(m) > 0.02  # documented RK4 limit for the simulator's step
 
 
 @pytest.mark.parametrize("name", PRESETS)
@@ -302,7 +211,7 @@ def test_energy_zero_at_zero_command_and_balance(name):
     Om = x[:-1, 0]
     o = m.evaluate(Om[:, None], F)  # (N, 1) along the trajectory
     o_cur, o_pow = o.current[:, 0], o.power[:, 0]
-    _, Q, _ = _blade_reference(p, Om, np.zeros_like(Om))
+    _, Q, _ = blade_reference(p, Om, np.zeros_like(Om))
     V = np.abs(0.7 * p.radius * Om)
     Q = Q * V / np.sqrt(V**2 + p.eps_v**2)
     loss = o_cur**2 * p.resistance + p.friction * Om**2 + Q * Om
@@ -311,74 +220,6 @@ def test_energy_zero_at_zero_command_and_balance(name):
     print(f"{name}: energy in {e_in:.6g} J, losses + kinetic {e_out:.6g} J")
     assert e_in == pytest.approx(e_out, rel=TOL["energy_rel"])
     assert math.isfinite(e_in) and e_in > 0.0
-
-
-# ---------------------------------------------------------------------------------------
-# First-order and ideal models, factory
-# ---------------------------------------------------------------------------------------
-def test_first_order_rk4_vs_exact_exponential():
-    T = 0.1
-    m = FirstOrderThruster(T, n=2)
-    F0 = np.array([0.0, 300.0])
-    F_cmd = np.array([400.0, -200.0])
-    for dt in (0.01, 0.02):
-        x1 = m.step(F0, F_cmd, dt)
-        exact = m.exact_solution(F0, F_cmd, dt)
-        h = dt / T
-        # RK4 on a linear ODE: 1 - h + h^2/2 - h^3/6 + h^4/24 vs exp(-h)
-        poly = 1 - h + h**2 / 2 - h**3 / 6 + h**4 / 24
-        np.testing.assert_allclose(x1, F_cmd + (F0 - F_cmd) * poly, rtol=1e-13)
-        err = np.abs(x1 - exact)
-        assert np.all(err <= 1.05 * h**5 / 120 * np.abs(F0 - F_cmd))
-    # over a trajectory
-    N = 100
-    x, F_act, P = m.simulate(np.tile(F_cmd, (N, 1)), 0.005, x0=F0)
-    exact = m.exact_solution(F0, F_cmd, 0.005 * np.arange(N + 1))
-    np.testing.assert_allclose(x, exact, atol=1e-6 * 600)
-    np.testing.assert_array_equal(F_act, x[:-1])
-    np.testing.assert_allclose(P, m.power(x[:-1]), rtol=1e-12, atol=1e-12)
-
-
-def test_first_order_power_formula_and_calibration():
-    p = ThrusterParams.preset("tecnadyne-2010")
-    m = FirstOrderThruster.from_params(p, n=1)
-    assert m.time_constant[0] == p.time_constant
-    # P = k |F|^1.5 with k from the Healey rated point
-    assert m.power(np.array([p.max_thrust]))[0] == pytest.approx(
-        p.steady_power(p.max_thrust), rel=1e-6
-    )
-    assert m.power(np.array([0.0]))[0] == 0.0
-    np.testing.assert_allclose(m.power(np.array([-200.0])), m.power(np.array([200.0])))
-    # the implied overall efficiency vs the momentum-theory ideal (actuator disc)
-    ideal = p.max_thrust**1.5 / math.sqrt(2 * p.rho * p.duct_area)
-    assert 0.5 < ideal / p.steady_power(p.max_thrust) < 0.9  # 0.72
-    with pytest.raises(InvalidRequestError):
-        FirstOrderThruster(-0.1)
-
-
-def test_factory_kinds_and_ideal_model():
-    assert THRUSTER_MODEL_KINDS == ("healey", "first-order", "ideal")
-    h = make_thruster_model("healey", "odin-27n", 8)
-    assert isinstance(h, HealeyThruster) and h.n == 8 and h.n_states == 8
-    f = make_thruster_model("first-order", "odin-27n", 8)
-    assert isinstance(f, FirstOrderThruster) and f.time_constant[0] == 0.1
-    ideal = make_thruster_model("ideal", None, 3)
-    assert isinstance(ideal, IdealThruster) and ideal.n_states == 0
-    F = np.array([-100.0, 0.0, 250.0])
-    thrust, power = ideal.delivered(np.zeros(0), F)
-    np.testing.assert_array_equal(thrust, F)
-    tec = ThrusterParams.preset("tecnadyne-2010")
-    k = tec.power_coefficient()
-    # smoothed |F|^1.5 = (F^2 + eps^2)^0.75 - eps^1.5: off by at most k eps^1.5
-    bound = k * tec.eps_F**1.5
-    np.testing.assert_allclose(power, k * np.abs(F) ** 1.5, rtol=0, atol=bound)
-    assert power[1] == 0.0
-    assert ideal.step(np.zeros(0), F, 0.01).shape == (0,)
-    with pytest.raises(UnknownNameError) as err:
-        make_thruster_model("second-order", None, 1)
-    assert "first-order" in str(err.value) and err.value.field == "thruster_model"
-    with pytest.raises(UnknownNameError):
-        make_thruster_model("healey", "no-such-thruster", 1)
 
 
 def test_per_thruster_parameters():

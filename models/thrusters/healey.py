@@ -1,0 +1,413 @@
+"""The Healey et al. (1995) thruster model of the paper's section 7.2 (eqs. 44-49).
+
+Written once with CasADi symbols and exposed as named ``casadi.Function`` objects (so the
+simulator can embed them in its integrator and differentiate them), with numpy wrappers
+on top; vectorised over ``n`` thrusters (parameters:
+:class:`~models.thrusters.ThrusterParams`).
+
+Healey model (paper eqs. 44-49, corrected)
+------------------------------------------
+Per thruster, with the propeller speed ``Omega`` [rad/s] as the only state, the commanded
+thrust ``F`` [N] and the ambient axial inflow ``u`` [m/s] as inputs:
+
+.. math::
+
+    \\alpha_2 &= \\rho A r^2 \\eta^2 \\tan^2\\gamma                      \\\\
+    \\Omega_r &= \\alpha_2^{-1/2}\\,\\mathrm{sign}(F)\\,|F|^{1/2}          \\quad (44)\\\\
+    i_{cmd}   &= K_t^{-1}\\,[\\alpha_1 F + K_f \\Omega_r
+                 + K_{fb} (\\Omega_r - \\Omega)]                           \\quad (45')\\\\
+    i_m       &= \\mathrm{clip}(i_{cmd},\\, i_{lo}(\\Omega),\\, i_{hi}(\\Omega))   \\\\
+    I \\dot\\Omega &= K_t i_m - K_f \\Omega - Q                          \\quad (46)\\\\
+    V_m       &= R_m i_m + K_{emf} \\Omega                               \\quad (47)\\\\
+    Q         &= 0.7 r\\,(L \\sin\\theta + D \\cos\\theta)                 \\quad (48)\\\\
+    F_{act}   &= L \\cos\\theta - D \\sin\\theta                          \\quad (49)
+
+with the blade-element inflow of Healey et al.: tangential speed ``a = 0.7 r Omega`` and
+axial speed ``u``, ``V^2 = a^2 + u^2``, inflow angle ``theta = atan2(u, a)``, angle of
+attack ``alpha = gamma - theta`` and the four-quadrant sinusoidal coefficients
+
+.. math::
+
+    L = \\tfrac12 \\rho A V^2 C_{L}\\sin 2\\alpha, \\qquad
+    D = \\tfrac12 \\rho A V^2 C_{D}(1 - \\cos 2\\alpha).
+
+The same inflow angle ``beta = atan2(Va, 0.7 omega r)`` and ``V_0.7^2 = Va^2 +
+(0.7 omega r)^2`` are used by public four-quadrant propeller codes (e.g. NTNU-MCS
+MarPowSim, ``getPropellerTQ.m``). ``L V^2 sin 2 alpha`` and ``V^2 (1 - cos 2 alpha)`` are
+polynomials in ``(a, u)`` (double-angle identities), so no ``atan2`` is evaluated and the
+model is smooth everywhere except at ``V = 0``, see *Smoothing*.
+
+Corrections to the OCR'd equations (documented deviations)
+----------------------------------------------------------
+* Eq. (45) reads ``i_m = K_t^-1 alpha_1 F_td + K_f^-1 K_fb (Omega - Omega_r)``. With that
+  sign, a propeller slower than its reference gets *less* current and the speed loop is
+  unstable (positive feedback); ``K_f^-1 K_fb Omega`` is also not a current. We use
+  ``K_t^-1 K_fb (Omega_r - Omega)`` with ``K_fb`` a torque-per-speed gain [N m s/rad].
+* We add the friction feed-forward ``K_f Omega_r`` (switch: ``friction_feedforward``).
+  With it, and blade coefficients consistent with ``alpha_1`` and ``alpha_2`` (see
+  :meth:`~models.thrusters.ThrusterParams.consistent_blade_coefficients`, the default),
+  ``Omega = Omega_r`` is exactly the equilibrium at ``u = 0`` and the delivered thrust
+  equals the command (up to the smoothing below). Without it the equilibrium speed is
+  low by about ``K_f Omega_r / (K_fb + K_f + 2 alpha_1 alpha_2 Omega_r)``.
+* Eq. (46) reads ``I^-1 [K_t - i_m - ...]``: the OCR dropped the product ``K_t i_m``.
+* Eq. (48) reads ``0.7 r L sin(theta) + D cos(theta)``: the lever ``0.7 r`` multiplies
+  both terms (the torque of the blade force about the shaft).
+* The drive limits the current to ``+-max_current`` and to what the supply voltage allows,
+  ``(+-max_voltage - K_emf Omega) / R_m``. The paper gives no limit; a real drive has one.
+
+Smoothing (for the simulator's and the NLP's derivatives)
+---------------------------------------------------------
+* ``|F|^{1/2} sign(F)`` in (44) becomes ``F (F^2 + eps_F^2)^{-1/4}``: odd, C-infinity,
+  slope ``(alpha_2 eps_F)^{-1/2}`` at 0, relative error ``eps_F^2 / (4 F^2)``.
+* ``cos(theta) = a / V`` and ``sin(theta) = u / V`` use ``V_s = sqrt(a^2 + u^2 + eps_v^2)``:
+  at ``u = 0`` thrust is ``alpha_2 Omega^3 (0.7 r)/V_s`` instead of ``alpha_2 Omega|Omega|``,
+  relative error ``eps_v^2 / (2 a^2)``.
+* ``clip(x, lo, hi) = x - ramp(x - hi) + ramp(lo - x)`` with the soft ramp
+  ``ramp(z) = (z + sqrt(z^2 + eps_i^2)) / 2`` (error ``eps_i^2 / (4 |z|)`` away from the
+  limit, exactly odd), and ``min``/``max`` of two limits by
+  ``(a + b -+ sqrt((a - b)^2 + eps_i^2)) / 2``.
+The defaults (``eps_F = 1e-4 max_thrust``, ``eps_v = 1e-3 * 0.7 r Omega_max``,
+``eps_i = 0.02 max_current``) keep the steady-state thrust error (at ``u = 0``) below
+3e-4 of the command for ``1 % <= |F| / F_max <= 1`` and below 3e-4 ``F_max`` for all
+``|F| <= F_max`` (measured in the tests: 2.1e-4 for both presets). Below about
+``eps_F`` the delivered thrust falls to ``~F^2 / eps_F`` (a dead band of 0.06 N for the
+580 N thruster).
+
+Drive limits: commands beyond ``max_thrust`` saturate where the current or voltage limit
+binds; for the presets the voltage limit binds first, near 1.2 ``max_thrust``.
+
+Sign of the inflow: ``u_a > 0`` when water enters the propeller from its front, i.e. the
+thruster moves along its own thrust direction (advance): ``u_a = d . v_water_rel`` with
+``d`` the thruster's unit direction and ``v_water_rel`` the thruster's velocity relative
+to the water, in the body frame. ``u_a > 0`` lowers the thrust of a forward-spinning
+propeller (smaller angle of attack).
+
+References
+----------
+Healey, Rock, Cody, Miles, Brown (1995), "Toward an improved understanding of thruster
+dynamics for underwater vehicles", IEEE J. Oceanic Eng. 20(4), 354-361.
+Podder & Sarkar, "Unified dynamics-based motion planning ..." (the seed paper), sec. 7.2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from models.errors import InvalidRequestError
+from models.thrusters.base import ParamsLike, ThrusterModel, check_n, param_list, rk4
+from models.thrusters.params import ThrusterParams
+from models.thrusters.steady_state import SteadyState, newton_speed
+
+__all__ = ["HealeyThruster", "ThrusterOutputs"]
+
+
+@dataclass(frozen=True)
+class ThrusterOutputs:
+    """Outputs of the Healey model at one state, arrays of shape ``(n,)`` (or ``(N, n)``).
+
+    Attributes
+    ----------
+    thrust
+        Delivered shaft thrust ``F_act`` [N] (eq. 49).
+    current
+        Motor current ``i_m`` [A] (eq. 45 corrected, drive-limited).
+    voltage
+        Motor voltage ``V_m`` [V] (eq. 47).
+    power
+        Electrical power ``V_m i_m`` [W].
+    omega_dot
+        ``dOmega/dt`` [rad/s^2] (eq. 46).
+    """
+
+    thrust: np.ndarray
+    current: np.ndarray
+    voltage: np.ndarray
+    power: np.ndarray
+    omega_dot: np.ndarray
+
+
+# Smooth primitives (CasADi), see *Smoothing* above.
+def _soft_ramp(z: Any, eps: Any) -> Any:
+    """``max(z, 0)`` smoothed: ``(z + sqrt(z^2 + eps^2)) / 2``."""
+    return 0.5 * (z + ca.sqrt(z**2 + eps**2))
+
+
+def _soft_min(a: Any, b: Any, eps: Any) -> Any:
+    return 0.5 * (a + b - ca.sqrt((a - b) ** 2 + eps**2))
+
+
+def _soft_max(a: Any, b: Any, eps: Any) -> Any:
+    return 0.5 * (a + b + ca.sqrt((a - b) ** 2 + eps**2))
+
+
+def _soft_clip(x: Any, lo: Any, hi: Any, eps: Any) -> Any:
+    """``clip(x, lo, hi)`` smoothed; odd: ``-clip(-x, -hi, -lo) = clip(x, lo, hi)``."""
+    return x - _soft_ramp(x - hi, eps) + _soft_ramp(lo - x, eps)
+
+
+class HealeyThruster(ThrusterModel):
+    """Healey et al. (1995) thruster dynamics, paper eqs. 44-49 (see module docstring).
+
+    Parameters
+    ----------
+    params
+        One :class:`ThrusterParams` (shared by all thrusters), a sequence of ``n`` of them
+        (one per thruster), or a preset name.
+    n
+        Number of thrusters.
+
+    Attributes
+    ----------
+    rhs
+        ``casadi.Function("healey_rhs", [Omega (n), F_cmd (n), u_a (n)], [Omega_dot (n)])``.
+    outputs
+        ``casadi.Function("healey_outputs", [Omega, F_cmd, u_a],
+        [F_act, i_m, V_m, P_elec])``, all ``(n,)``, in N, A, V, W.
+    step_function
+        ``casadi.Function("healey_step", [Omega, F_cmd, u_a, dt (1)], [Omega_next])`` (RK4).
+    functions
+        All of the above plus ``healey_thrust_power``, ``healey_reference_speed``
+        (``[F] -> [Omega_r]``) and ``healey_rhs_domega`` (``[Omega, F_cmd, u_a] ->
+        [d Omega_dot / d Omega]``, the diagonal of the Jacobian).
+    """
+
+    kind = "healey"
+
+    def __init__(self, params: ParamsLike, n: int = 1):
+        self.n = check_n(n)
+        self.n_states = self.n
+        self.params: tuple[ThrusterParams, ...] = tuple(param_list(params, self.n))
+        self._build()
+
+    @classmethod
+    def from_params(cls, params: ParamsLike, n: int = 1) -> HealeyThruster:
+        """The same as ``HealeyThruster(params, n)`` (the uniform constructor)."""
+        return cls(params, n)
+
+    # -- symbolic model -------------------------------------------------------------------
+    def _column(self, key: str) -> ca.DM:
+        return ca.DM(np.array([float(getattr(p, key)) for p in self.params]))
+
+    def _build(self) -> None:
+        n = self.n
+        keys = (
+            "rho",
+            "radius",
+            "duct_area",
+            "pitch",
+            "alpha1",
+            "alpha2",
+            "torque_constant",
+            "friction",
+            "feedback_gain",
+            "inertia",
+            "resistance",
+            "emf_constant",
+            "max_current",
+            "max_voltage",
+            "C_L",
+            "C_D",
+            "eps_F",
+            "eps_v",
+            "eps_i",
+        )
+        c = {key: self._column(key) for key in keys}
+        c["ff"] = ca.DM([1.0 if p.friction_feedforward else 0.0 for p in self.params])
+        self._c = c
+
+        Omega = ca.SX.sym("Omega", n)
+        F = ca.SX.sym("F_cmd", n)
+        u = ca.SX.sym("u_a", n)
+        dt = ca.SX.sym("dt")
+
+        Omega_r = self._reference_speed_expr(F)
+        i_m = self._current_expr(Omega, F, Omega_r)
+        T, Q = self._blade_expr(Omega, u)
+        Omega_dot = (c["torque_constant"] * i_m - c["friction"] * Omega - Q) / c["inertia"]
+        V_m = c["resistance"] * i_m + c["emf_constant"] * Omega
+        P = V_m * i_m
+
+        rhs = ca.Function(
+            "healey_rhs", [Omega, F, u], [Omega_dot], ["Omega", "F_cmd", "u_a"], ["Omega_dot"]
+        )
+        outputs = ca.Function(
+            "healey_outputs",
+            [Omega, F, u],
+            [T, i_m, V_m, P],
+            ["Omega", "F_cmd", "u_a"],
+            ["F_act", "i_m", "V_m", "P_elec"],
+        )
+        thrust_power = ca.Function(
+            "healey_thrust_power",
+            [Omega, F, u],
+            [T, P],
+            ["x", "F_cmd", "u_a"],
+            ["F_act", "P_elec"],
+        )
+        step = ca.Function(
+            "healey_step",
+            [Omega, F, u, dt],
+            [rk4(rhs, Omega, F, u, dt)],
+            ["Omega", "F_cmd", "u_a", "dt"],
+            ["Omega_next"],
+        )
+        reference = ca.Function("healey_reference_speed", [F], [Omega_r], ["F_cmd"], ["Omega_r"])
+        domega = ca.Function(
+            "healey_rhs_domega",
+            [Omega, F, u],
+            [ca.diag(ca.jacobian(Omega_dot, Omega))],
+            ["Omega", "F_cmd", "u_a"],
+            ["dOmega_dot_dOmega"],
+        )
+        self.functions = MappingProxyType(
+            {f.name(): f for f in (rhs, outputs, thrust_power, step, reference, domega)}
+        )
+
+    def _reference_speed_expr(self, F: Any) -> Any:
+        """Eq. 44, smoothed: ``Omega_r = F / sqrt(alpha_2 sqrt(F^2 + eps_F^2))``."""
+        c = self._c
+        return F / ca.sqrt(c["alpha2"] * ca.sqrt(F**2 + c["eps_F"] ** 2))
+
+    def _current_expr(self, Omega: Any, F: Any, Omega_r: Any) -> Any:
+        """Eq. 45 (corrected) and the drive's current and voltage limits."""
+        c = self._c
+        torque_cmd = (
+            c["alpha1"] * F
+            + c["ff"] * c["friction"] * Omega_r
+            + c["feedback_gain"] * (Omega_r - Omega)
+        )
+        i_cmd = torque_cmd / c["torque_constant"]
+        eps = c["eps_i"]
+        emf = c["emf_constant"] * Omega
+        i_hi = _soft_min(c["max_current"], (c["max_voltage"] - emf) / c["resistance"], eps)
+        i_lo = _soft_max(-c["max_current"], (-c["max_voltage"] - emf) / c["resistance"], eps)
+        return _soft_clip(i_cmd, i_lo, i_hi, eps)
+
+    def _blade_expr(self, Omega: Any, u: Any) -> tuple[Any, Any]:
+        """Eqs. 48-49 with the four-quadrant sinusoidal lift and drag (module docstring)."""
+        c = self._c
+        r07 = 0.7 * c["radius"]
+        a = r07 * Omega  # tangential speed of the blade section at 0.7 r   [m/s]
+        V2 = a**2 + u**2
+        V_s = ca.sqrt(V2 + c["eps_v"] ** 2)
+        s2g = ca.sin(2.0 * c["pitch"])
+        c2g = ca.cos(2.0 * c["pitch"])
+        q = 0.5 * c["rho"] * c["duct_area"]
+        # V^2 sin(2 alpha) and V^2 (1 - cos(2 alpha)), alpha = gamma - theta, theta = atan2(u, a)
+        V2_sin2a = s2g * (a**2 - u**2) - c2g * 2.0 * a * u
+        V2_1mcos2a = V2 - (c2g * (a**2 - u**2) + s2g * 2.0 * a * u)
+        L = q * c["C_L"] * V2_sin2a
+        D = q * c["C_D"] * V2_1mcos2a
+        T = (L * a - D * u) / V_s  # L cos(theta) - D sin(theta)
+        Q = r07 * (L * u + D * a) / V_s  # 0.7 r (L sin(theta) + D cos(theta))
+        return T, Q
+
+    # -- CasADi accessors -----------------------------------------------------------------
+    @property
+    def outputs(self) -> ca.Function:
+        """``healey_outputs``: ``(Omega, F_cmd, u_a) -> (F_act, i_m, V_m, P_elec)``."""
+        return self.functions["healey_outputs"]
+
+    # -- numpy API ------------------------------------------------------------------------
+    def initial_state(self, thrust: Any = 0.0) -> np.ndarray:
+        """``Omega`` [rad/s]: zeros, or the steady-state speed at ``thrust`` [N]."""
+        F = self._vec(thrust, "thrust")
+        if not np.any(F):
+            return np.zeros(self.n)
+        return self.steady_state(F).omega
+
+    def reference_speed(self, F: Any) -> np.ndarray:
+        """Reference speed ``Omega_r`` [rad/s] of eq. 44 (smoothed), same shape as ``F``.
+
+        ``Omega_r = sign(F) sqrt(|F| / alpha_2)`` up to a relative ``eps_F^2 / (4 F^2)``.
+        """
+        F = np.asarray(F, dtype=float)
+        a2 = np.array([p.alpha2 for p in self.params])
+        eps = np.array([p.eps_F for p in self.params])
+        if F.shape[-1:] != (self.n,) and F.ndim > 0:
+            raise InvalidRequestError(
+                f"F has shape {F.shape}; expected (..., {self.n}) or a scalar", field="F"
+            )
+        return F / np.sqrt(a2 * np.sqrt(F**2 + eps**2))
+
+    def evaluate(self, Omega: Any, F_cmd: Any, u_a: Any = 0.0) -> ThrusterOutputs:
+        """All outputs [numpy]: at one state (``(n,)`` inputs -> ``(n,)`` outputs) or along
+        a trajectory (``(N, n)`` inputs, time along axis 0 -> ``(N, n)`` outputs; scalars
+        and ``(n,)`` rows broadcast)."""
+        if np.ndim(Omega) == 2 or np.ndim(F_cmd) == 2 or np.ndim(u_a) == 2:
+            return self._evaluate_batch(Omega, F_cmd, u_a)
+        Omega = self._vec(Omega, "Omega")
+        F_cmd = self._vec(F_cmd, "F_cmd")
+        u_a = self._vec(u_a, "u_a")
+        thrust, current, voltage, power = (
+            np.asarray(v, dtype=float).ravel() for v in self.outputs(Omega, F_cmd, u_a)
+        )
+        omega_dot = np.asarray(self.rhs(Omega, F_cmd, u_a), dtype=float).ravel()
+        return ThrusterOutputs(thrust, current, voltage, power, omega_dot)
+
+    def _evaluate_batch(self, Omega: Any, F_cmd: Any, u_a: Any) -> ThrusterOutputs:
+        arrays = [np.asarray(v, dtype=float) for v in (Omega, F_cmd, u_a)]
+        N = max(a.shape[0] for a in arrays if a.ndim == 2)
+        try:
+            Om, F, U = (np.broadcast_to(a, (N, self.n)) for a in arrays)
+        except ValueError as exc:
+            raise InvalidRequestError(
+                f"Omega, F_cmd, u_a have shapes {[a.shape for a in arrays]}; expected "
+                f"(N, {self.n}), ({self.n},) or scalars",
+                field="Omega",
+            ) from exc
+        if not (np.all(np.isfinite(Om)) and np.all(np.isfinite(F)) and np.all(np.isfinite(U))):
+            raise InvalidRequestError("Omega, F_cmd and u_a must be finite", field="Omega")
+        args = (Om.T, F.T, U.T)
+        outs = [np.asarray(v, dtype=float).T for v in self.outputs.map(N)(*args)]
+        omega_dot = np.asarray(self.rhs.map(N)(*args), dtype=float).T
+        return ThrusterOutputs(*outs, omega_dot)
+
+    def omega_dot(self, Omega: Any, F_cmd: Any, u_a: Any = 0.0) -> np.ndarray:
+        """``dOmega/dt`` [rad/s^2], ``(n,)`` [numpy]."""
+        Omega = self._vec(Omega, "Omega")
+        F_cmd = self._vec(F_cmd, "F_cmd")
+        u_a = self._vec(u_a, "u_a")
+        return np.asarray(self.rhs(Omega, F_cmd, u_a), dtype=float).ravel()
+
+    def steady_state(
+        self, F_cmd: Any, u_a: Any = 0.0, *, tol: float = 1e-9, max_iter: int = 100
+    ) -> SteadyState:
+        """Solve ``Omega_dot(Omega) = 0`` for a constant command (Newton, per thruster;
+        unique at ``u = 0``, see :mod:`models.thrusters.steady_state`).
+
+        Parameters
+        ----------
+        F_cmd
+            Commanded thrust [N], scalar or ``(n,)``.
+        u_a
+            Ambient axial inflow [m/s], scalar or ``(n,)``.
+        tol
+            Tolerance on ``|Omega_dot|`` relative to ``max_speed / time_constant``.
+
+        Raises
+        ------
+        SolverError
+            If Newton does not converge within ``max_iter`` iterations.
+        """
+        F = self._vec(F_cmd, "F_cmd")
+        u = self._vec(u_a, "u_a")
+        scale = np.array([p.max_speed / p.time_constant for p in self.params])
+        x, omega_r, f, it = newton_speed(self.functions, F, u, scale, tol=tol, max_iter=max_iter)
+        out = self.evaluate(x, F, u)
+        return SteadyState(
+            command=F,
+            omega=x,
+            reference_speed=omega_r,
+            thrust=out.thrust,
+            current=out.current,
+            voltage=out.voltage,
+            power=out.power,
+            residual=float(np.max(np.abs(f))),
+            iterations=it,
+        )
