@@ -20,7 +20,8 @@ from models.errors import (
 )
 from models.hydrodynamics import lamb_k_factors
 from models.modal import ModalAnalysis, modal_analysis
-from models.robot import Joint, Link, Robot, Thruster, Vehicle, list_robots, load_robot, parse_robot
+from models.robot import Joint, Link, Robot, Thruster, Vehicle
+from models.robot_file import list_robots, load_robot, parse_robot
 from models.thrusters import (
     THRUSTER_MODEL_KINDS,
     FirstOrderThruster,

@@ -9,7 +9,8 @@ import numpy as np
 
 from models.dynamics import Dynamics
 from models.errors import InvalidRequestError, PlanningTimeout, UnknownNameError
-from models.robot import Robot, load_robot
+from models.robot import Robot
+from models.robot_file import load_robot
 from planner.closed_form import (
     ClosedFormOptions,
     _DragGradient,

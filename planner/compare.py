@@ -53,7 +53,8 @@ import numpy as np
 import tomllib
 
 from models.errors import InvalidRequestError, UnknownNameError, UVMSPlannerError
-from models.robot import Robot, load_robot
+from models.robot import Robot
+from models.robot_file import load_robot
 
 __all__ = [
     "TABLE_COLUMNS",

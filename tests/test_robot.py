@@ -19,7 +19,7 @@ else:  # pragma: no cover
 
 
 def _preset_dict(name: str) -> dict:
-    from models.robot import _presets_dir
+    from models.robot_file import _presets_dir
 
     return tomllib.loads((_presets_dir() / f"{name}.toml").read_text())
 
@@ -219,3 +219,25 @@ def test_example_robot_file_loads():
     buoyancy = r.water_density * (r.vehicle.volume + sum(j.link.volume for j in r.joints))
     mass = r.vehicle.mass + sum(j.link.mass for j in r.joints)
     assert 1.0 < buoyancy / mass < 1.05  # slightly positively buoyant, as documented
+
+
+def test_every_public_name_exists():
+    import importlib
+
+    for name in (
+        "models",
+        "models.robot",
+        "models.robot_file",
+        "models.thrusters",
+        "models.thrusters.allocation",
+        "models.thrusters.base",
+        "models.thrusters.factory",
+        "models.thrusters.first_order",
+        "models.thrusters.healey",
+        "models.thrusters.ideal",
+        "models.thrusters.params",
+        "models.thrusters.steady_state",
+    ):
+        module = importlib.import_module(name)
+        for public in module.__all__:
+            assert hasattr(module, public), f"{name}.{public}"

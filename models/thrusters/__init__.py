@@ -1,5 +1,6 @@
-"""Thrusters: thruster dynamics and thruster presets.
+"""Thrusters: allocation matrix and fault masks, thruster dynamics, thruster presets.
 
+* :mod:`~models.thrusters.allocation`: ``E`` with ``tau = E F``, fault schedules and masks;
 * :mod:`~models.thrusters.params`: :class:`ThrusterParams` and the presets, TOML files in
   ``models/thrusters/presets/`` (:func:`list_presets`);
 * the dynamics, one :class:`ThrusterModel` base (:mod:`~models.thrusters.base`) and three
@@ -13,6 +14,13 @@ objects (so the simulator can embed them in its integrator and differentiate the
 numpy wrappers on top, vectorised over ``n`` thrusters.
 """
 
+from models.thrusters.allocation import (
+    actuator_index,
+    allocation_matrix,
+    fault_mask,
+    normalize_faults,
+    thruster_matrix,
+)
 from models.thrusters.base import ThrusterModel
 from models.thrusters.factory import THRUSTER_MODEL_KINDS, make_thruster_model
 from models.thrusters.first_order import FirstOrderThruster
@@ -30,6 +38,11 @@ __all__ = [
     "ThrusterModel",
     "ThrusterOutputs",
     "ThrusterParams",
+    "actuator_index",
+    "allocation_matrix",
+    "fault_mask",
     "list_presets",
     "make_thruster_model",
+    "normalize_faults",
+    "thruster_matrix",
 ]
