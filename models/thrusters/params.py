@@ -21,6 +21,7 @@ default) so that ``alpha_2' = alpha_2`` and ``alpha_1' = alpha_1``: then eqs. 44
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import sys
 from collections.abc import Callable
@@ -279,18 +280,24 @@ class ThrusterParams:
         RobotDescriptionError
             If the preset file is not valid TOML or breaks the schema (names the key).
         """
-        names = list_presets()
-        if name not in names:
-            raise UnknownNameError(
-                f"unknown thruster preset {name!r}; available: {names}",
-                field="thruster_params",
-            )
-        return _read_preset(_presets_dir() / f"{name}.toml")
+        return _load_preset(name)
 
     @classmethod
     def list_presets(cls) -> list[str]:
         """Names of the thruster parameter presets."""
         return list_presets()
+
+
+@functools.cache
+def _load_preset(name: str) -> ThrusterParams:
+    """The preset ``name``, read once per process (the result is frozen, safe to share)."""
+    names = list_presets()
+    if name not in names:
+        raise UnknownNameError(
+            f"unknown thruster preset {name!r}; available: {names}",
+            field="thruster_params",
+        )
+    return _read_preset(_presets_dir() / f"{name}.toml")
 
 
 def _presets_dir() -> Path:
