@@ -8,7 +8,8 @@ import numpy as np
 
 from models.dynamics import Dynamics
 from models.errors import InvalidRequestError
-from models.robot import Robot, load_robot
+from models.robot import Robot
+from models.robot_file import load_robot
 from planner.finish import finish
 from planner.methods.context import Deadline, PlanningContext
 from planner.methods.registry import get_method
