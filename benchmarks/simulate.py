@@ -21,7 +21,7 @@ import time
 
 import planner
 from planner.compare import load_scenario
-from planner.simulate import ClosedLoop
+from planner.simulation import ClosedLoop
 
 
 def main() -> None:

@@ -11,7 +11,7 @@ from planner.compare import Scenario, list_scenarios, load_scenario, run_compari
 from planner.fourier import FourierSeries, fourier_series, frequency_split
 from planner.metrics import plan_metrics
 from planner.plan_result import Plan
-from planner.simulate import ClosedLoop, Rollout, simulate
+from planner.simulation import ClosedLoop, Rollout, simulate
 from planner.tasks import Task, list_tasks, load_task, parabolic_blend_path
 
 __all__ = [

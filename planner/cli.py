@@ -164,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
         sub,
         "simulate",
         "simulate a plan in closed loop",
-        "planner.simulate",
+        "planner.compare",
         "add_simulate_arguments",
         "run_simulate",
     )

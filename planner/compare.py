@@ -412,7 +412,7 @@ def run_comparison(
     """
     import planner
     from planner.plots import plot_all, series_from
-    from planner.simulate import ClosedLoop
+    from planner.simulation import ClosedLoop
 
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     specs = list(scn.methods)
@@ -645,7 +645,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     import sys
 
     from planner.plan_result import Plan
-    from planner.simulate import simulate
+    from planner.simulation import simulate
 
     try:
         plan = Plan.load(args.plan)

@@ -7,7 +7,7 @@ import pytest
 
 import planner
 from models.errors import InvalidRequestError, UnknownNameError
-from planner.simulate import ClosedLoop, simulate
+from planner.simulation import ClosedLoop, simulate
 
 # Measured figures (paper-uvms, 1 m line in 6 s, udmp-closed-form, dt 2 ms, 100 Hz):
 # ideal thrusters: max |q - q_ref| 1.1 mm, ee error vs the plan's own ee 0.5 mm rms;
@@ -157,7 +157,7 @@ def demanding_line_plan(paper_robot):
 
 def test_saturation_terms_match_finite_differences(paper_robot):
     from models.dynamics import Dynamics
-    from planner._sim_plant import build_saturation_terms
+    from planner.simulation.saturation import build_saturation_terms
 
     dyn = Dynamics(paper_robot)
     E = np.asarray(paper_robot.allocation_matrix)
@@ -266,7 +266,7 @@ def test_saturation_gains_validated(paper_robot, line_plan):
         )
     with pytest.raises(InvalidRequestError, match="k_p"):
         simulate(paper_robot, line_plan, controller="saturation", gains={"k_p": 1.0})
-    from planner.simulate import default_gains
+    from planner.simulation import default_gains
 
     d = default_gains(paper_robot, "saturation")
     roots = np.roots([1.0, d["k_1"][0], d["k_2"][0], d["k_3"][0]])

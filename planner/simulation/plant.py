@@ -1,4 +1,4 @@
-"""Plant and controller CasADi Functions for :func:`planner.simulate`.
+"""The simulated plant: a perturbed copy of the robot, its thrusters, faults and saturation.
 
 Plant state ``x = [q (6+n), w (6+n), s (n_s)]`` with ``s`` the thruster states (propeller
 speeds for the Healey model, delivered thrusts for the first-order lag, none for the ideal
@@ -22,16 +22,19 @@ One plant period is ``n_sub`` RK4 steps unrolled in one Function (``plant_period
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
 from models.dynamics import Dynamics
 from models.robot import Robot
-from models.thruster_dynamics import ThrusterParams, make_thruster_model
+from models.thruster_dynamics import ThrusterModel, ThrusterParams, make_thruster_model
 
-__all__ = ["build_controller", "build_plant", "build_saturation_terms", "perturbed_robot"]
+__all__ = ["JOINT_MOTOR_EFFICIENCY", "THRUSTER_MODELS", "Plant", "build_plant", "perturbed_robot"]
+
+#: Thruster models between commanded and delivered thrust.
+THRUSTER_MODELS = ("healey", "first-order", "ideal")
 
 #: Efficiency of the joint motors' drives (P_elec = |tau qdot| / efficiency) [-].
 JOINT_MOTOR_EFFICIENCY = 0.8
@@ -92,20 +95,49 @@ def _rk4(f, x, u, m, h):
     return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+@dataclass(frozen=True)
+class Plant:
+    """The plant's CasADi Functions and its thruster model.
+
+    Attributes
+    ----------
+    rhs : casadi.Function
+        ``plant_rhs(x, F_cmd, mask) -> x_dot``.
+    period : casadi.Function
+        ``plant_period(x, F_cmd, mask (p, n_sub)) -> x_next``: ``n_sub`` RK4 steps of
+        ``dt`` [s] with the commands held and one mask column per step.
+    outputs : casadi.Function
+        ``plant_outputs(x, F_cmd, mask) -> (F_del (p), i_m (p_t), V_m (p_t), P_elec (p),
+        drag (6+n), ee (3), w_dot (6+n))``: delivered forces [N, N m], motor current [A]
+        and voltage [V] (NaN but for Healey), electrical power [W], drag ``D(q, w) w``
+        [N, N m], end-effector position [m], quasi-acceleration.
+    thruster_model
+        The model between commanded and delivered thrust.
+    n_states : int
+        Number of thruster states ``n_s``.
+    """
+
+    rhs: ca.Function
+    period: ca.Function
+    outputs: ca.Function
+    thruster_model: ThrusterModel
+    n_states: int
+
+    @property
+    def functions(self) -> dict[str, ca.Function]:
+        """``plant_rhs``, ``plant_period``, ``plant_outputs`` by their Function names."""
+        return {"plant_rhs": self.rhs, "plant_period": self.period, "plant_outputs": self.outputs}
+
+
 def build_plant(
     robot: Robot,
     dyn: Dynamics,
     thrusters: str,
     dt: float,
     n_sub: int,
-) -> dict:
-    """Build the plant Functions.
-
-    Returns a dict with ``plant_rhs`` ``(x, F_cmd, mask) -> x_dot``, ``plant_period``
-    ``(x, F_cmd, mask (p, n_sub)) -> x_next`` (``n_sub`` RK4 steps of ``dt`` [s]),
-    ``plant_outputs`` ``(x, F_cmd, mask) -> (F_del (p), i_m (p_t), V_m (p_t),
-    P_elec (p), drag (6+n), ee (3), w_dot (6+n))``, the thruster model and ``n_states``.
-    """
+) -> Plant:
+    """Build the plant of ``robot`` (its model ``dyn``) with the ``thrusters`` model, one
+    period being ``n_sub`` RK4 steps of ``dt`` [s]."""
     nd, pt, p = robot.n_dof, robot.n_thrusters, robot.n_actuators
     params = [ThrusterParams.preset(t.model) for t in robot.thrusters]
     model = make_thruster_model(thrusters, params, pt)
@@ -157,80 +189,4 @@ def build_plant(
         ["x", "F_cmd", "mask"],
         ["F_del", "i_m", "V_m", "P_elec", "drag", "ee", "w_dot"],
     )
-    return {
-        "plant_rhs": rhs,
-        "plant_period": period,
-        "plant_outputs": outputs,
-        "model": model,
-        "n_states": ns,
-    }
-
-
-def build_controller(dyn: Dynamics) -> ca.Function:
-    """Computed torque in quasi-velocity space on the nominal model.
-
-    ``controller(q, w, q_d, w_d, w_dot_d, k_p, k_d, k_i, z) -> (tau, e_w)``::
-
-        e_q  = q_d - q            (Euler angles wrapped to (-pi, pi])
-        e_w  = B(q)^-1 e_q        (configuration error in w coordinates)
-        tau  = M(q) (w_dot_d + k_d (w_d - w) + k_p e_w + k_i z) + bias(q, w)
-
-    with ``z`` the integral of ``e_w`` [m s, rad s] kept by the caller.
-    """
-    nd = dyn.n_dof
-    f = dyn.functions
-    q, w, qd, wd, ad = (ca.SX.sym(n, nd) for n in ("q", "w", "q_d", "w_d", "w_dot_d"))
-    kp, kd, ki, z = (ca.SX.sym(n, nd) for n in ("k_p", "k_d", "k_i", "z"))
-    e = qd - q
-    ang = e[3:6]
-    e = ca.vertcat(e[:3], ca.atan2(ca.sin(ang), ca.cos(ang)), e[6:])
-    B = f["velocity_transform"](q)
-    J1 = B[:3, :3]
-    J2 = B[3:6, 3:6]
-    e_w = ca.vertcat(ca.mtimes(J1.T, e[:3]), ca.solve(J2, e[3:6]), e[6:])
-    a = ad + kd * (wd - w) + kp * e_w + ki * z
-    tau = ca.mtimes(f["mass_matrix"](q), a) + f["bias"](q, w)
-    return ca.Function(
-        "computed_torque",
-        [q, w, qd, wd, ad, kp, kd, ki, z],
-        [tau, e_w],
-        ["q", "w", "q_d", "w_d", "w_dot_d", "k_p", "k_d", "k_i", "z"],
-        ["tau", "e_w"],
-    )
-
-
-def build_saturation_terms(dyn: Dynamics, E: np.ndarray) -> ca.Function:
-    """The terms of the paper's dynamic-state-feedback law (eqs. 27, 30) on the nominal model.
-
-    ``saturation_terms(q, w, F) -> (eta, lam, gamma, q_dot)``::
-
-        w'     = M(q)^-1 (E F - bias(q, w))                     (eq. 25)
-        q''    = B(q) w' + B'(q, q') w  = eta F + lam          (eq. 27)
-        eta    = d q'' / d F = B M^-1 E                         (6+n, p)
-        lam    = B' w - B M^-1 bias                              (6+n,)
-        gamma  = eta' F + lam'  = (d q''/d(q, w)) . (q', w')     (6+n,)  at fixed F (eq. 30)
-        q'     = B(q) w
-
-    ``gamma`` is the time derivative of ``q''`` along the motion with the actuator forces
-    held, i.e. ``q''' = eta F' + gamma``. It is computed exactly with CasADi's forward-mode
-    directional derivative (``jtimes``) on the nominal model, not by finite differences.
-    """
-    nd = dyn.n_dof
-    p = E.shape[1]
-    f = dyn.functions
-    q, w = ca.SX.sym("q", nd), ca.SX.sym("w", nd)
-    F = ca.SX.sym("F", p)
-    tau = ca.mtimes(ca.DM(np.asarray(E)), F)
-    w_dot = ca.solve(f["mass_matrix"](q), tau - f["bias"](q, w))
-    q_dot = f["qdot"](q, w)
-    qdd = f["qddot"](q, w, w_dot)
-    eta = ca.jacobian(qdd, F)
-    lam = ca.substitute(qdd, F, ca.DM.zeros(p))
-    gamma = ca.jtimes(qdd, ca.vertcat(q, w), ca.vertcat(q_dot, w_dot))
-    return ca.Function(
-        "saturation_terms",
-        [q, w, F],
-        [eta, lam, gamma, q_dot],
-        ["q", "w", "F"],
-        ["eta", "lam", "gamma", "q_dot"],
-    )
+    return Plant(rhs=rhs, period=period, outputs=outputs, thruster_model=model, n_states=ns)

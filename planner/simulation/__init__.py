@@ -1,0 +1,36 @@
+"""Closed-loop simulation of a :class:`~planner.Plan` (:func:`simulate`, :class:`ClosedLoop`).
+
+=================  ====================================================================
+module             holds
+=================  ====================================================================
+``loop``           :class:`ClosedLoop` (built once per robot, run on many plans) and
+                   :func:`simulate`
+``plant``          the perturbed robot, thruster models, faults and the plant's CasADi
+                   Functions (RK4 over one control period)
+``control``        the controller interface and computed torque + allocation QP
+``saturation``     the paper's dynamic-state-feedback saturation law (eqs. 27-37)
+``references``     the plan's references at the control instants
+``gains``          default and requested gains, saturation constants
+``noise``          sensor noise channels and presets
+``rollout``        the :class:`Rollout` result and :func:`rollout_metrics`
+=================  ====================================================================
+"""
+
+from planner.simulation.gains import default_gains, saturation_constants
+from planner.simulation.loop import CONTROLLERS, ClosedLoop, simulate
+from planner.simulation.noise import NOISE_CHANNELS, PAPER_NOISE
+from planner.simulation.plant import THRUSTER_MODELS
+from planner.simulation.rollout import Rollout, rollout_metrics
+
+__all__ = [
+    "CONTROLLERS",
+    "NOISE_CHANNELS",
+    "PAPER_NOISE",
+    "THRUSTER_MODELS",
+    "ClosedLoop",
+    "Rollout",
+    "default_gains",
+    "rollout_metrics",
+    "saturation_constants",
+    "simulate",
+]

@@ -1,0 +1,437 @@
+"""Closed-loop simulation of a :class:`~planner.Plan`: controller, allocation, thrusters, plant.
+
+Loop, per control period ``dt_c = control_dt`` [s] (``k = 0 .. K-1``, ``t_k = k dt_c``)::
+
+    y_k      = (q_k, w_k) + noise                          sensors (seeded Gaussian)
+    tau_k    = M(q) (w_dot_d + K_d (w_d - w) + K_p e_w + K_i z) + bias(q, w)
+                                                           nominal model, e_w = B^-1 (q_d - q)
+    F_cmd,k  = AllocationQP.solve(tau_k, mask(t_k), F_prev) known faults, actuator bounds
+    x_k+1    = plant_period(x_k, F_cmd,k, masks)           n_sub RK4 steps of dt [s]
+
+That is the ``"computed-torque"`` controller (:mod:`planner.simulation.control`). With
+``controller="saturation"`` the first two lines are replaced by the paper's
+dynamic-state-feedback law (sec. 5.1, eqs. 30-37, corrected; see
+:class:`planner.simulation.saturation.SaturationLaw`), which yields actuator forces
+directly (no allocation QP)::
+
+    nu_k     = Gamma eta^T (eta Gamma eta^T)^+ (q^(3)_d + K1 e^(2) + K2 e^(1) + K3 e - gamma)
+    F_d      = int nu dt,  Gamma = diag(mask_i / hbar_i(F_d))    (eqs. 32, 35, 37)
+
+The plant (:mod:`planner.simulation.plant`) is :class:`models.Dynamics` of a perturbed copy of the
+robot (``model_error``), the thruster model between commanded and delivered thrust
+(``"healey"``, ``"first-order"`` or ``"ideal"``), saturation of the commands to the actuator
+limits, and the fault schedule: a failed actuator delivers exactly 0 from the first plant
+step that starts at or after its fault time, whatever is commanded.
+
+Electrical power: thrusters from the thruster model (``P = V_m i_m`` for Healey; the
+calibrated ``k |F|^{3/2}`` for the others); joint motors ``P = |tau qdot| / 0.8`` (a drive
+efficiency of 0.8, no copper loss model). The electrical energy counts positive power only
+(drives are assumed not to regenerate): ``E = int sum_i max(P_i, 0) dt`` [J], rectangle rule
+on the control grid.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from models._arrays import readonly as _ro
+from models.dynamics import Dynamics
+from models.errors import InvalidRequestError, UnknownNameError
+from models.robot import Robot
+from planner.plan_result import Plan
+from planner.simulation.control import ComputedTorque, Controller, build_computed_torque
+from planner.simulation.gains import resolve_gains
+from planner.simulation.noise import SensorNoise
+from planner.simulation.plant import (
+    JOINT_MOTOR_EFFICIENCY,
+    THRUSTER_MODELS,
+    build_plant,
+    perturbed_robot,
+)
+from planner.simulation.references import References
+from planner.simulation.rollout import Rollout, metrics_of
+from planner.simulation.saturation import JerkReferences, SaturationLaw, build_saturation_terms
+from problems.allocation import AllocationQP
+
+__all__ = ["CONTROLLERS", "ClosedLoop", "simulate"]
+
+#: Closed-loop controllers: computed torque + allocation QP, or the paper's saturation law.
+CONTROLLERS = ("computed-torque", "saturation")
+
+
+class _Flight(NamedTuple):
+    """What the loop recorded: plant states (K+1, 2 (6+n) + n_s), commands (K, p),
+    controller outputs (K, 6+n), unmet demand (K,) and the count of each step status."""
+
+    X: np.ndarray
+    F_cmd: np.ndarray
+    tau: np.ndarray
+    unmet: np.ndarray
+    statuses: dict[str, int]
+
+
+class ClosedLoop:
+    """The closed loop of one robot, built once (CasADi plant, controller, allocation QP)
+    and run on many plans with :meth:`run`.
+
+    Parameters
+    ----------
+    robot
+        The robot (with any actuator-limit overrides); the controller's nominal model.
+    model_error
+        Relative scale ``e`` of the plant's parameter errors, in ``[0, 0.9]`` (see
+        :func:`planner.simulation.plant.perturbed_robot`).
+    seed
+        Seed of the model error and the sensor noise.
+    thrusters
+        ``"healey"``, ``"first-order"`` or ``"ideal"``.
+    dt
+        Plant RK4 step [s] (default 0.002 s; the Healey model's stability limit is ~0.06 s
+        for the presets, its time constant ~0.1 s).
+    control_dt
+        Control period [s], a multiple of ``dt`` (default 0.01 s).
+    allocation_backend
+        Backend of :class:`problems.allocation.AllocationQP` (default ``"osqp"``).
+    controller
+        ``"computed-torque"`` or ``"saturation"`` (see :func:`simulate`).
+    dynamics_options
+        Switches passed to :class:`models.Dynamics` for both the plant and the controller
+        (``added_mass``, ``drag``, ``restoring``).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        model_error: float = 0.0,
+        seed: int = 0,
+        thrusters: str = "healey",
+        dt: float = 0.002,
+        control_dt: float = 0.01,
+        allocation_backend: str = "osqp",
+        controller: str = "computed-torque",
+        dynamics_options: Mapping[str, bool] | None = None,
+    ) -> None:
+        t0 = time.perf_counter()
+        if thrusters not in THRUSTER_MODELS:
+            raise UnknownNameError(
+                f"thrusters: unknown model {thrusters!r}; available: {list(THRUSTER_MODELS)}",
+                field="thrusters",
+            )
+        if controller not in CONTROLLERS:
+            raise UnknownNameError(
+                f"controller: unknown controller {controller!r}; available: {list(CONTROLLERS)}",
+                field="controller",
+            )
+        if not (isinstance(model_error, int | float) and 0.0 <= model_error <= 0.9):
+            raise InvalidRequestError(
+                f"model_error: must be in [0, 0.9], got {model_error!r}", field="model_error"
+            )
+        if not (np.isfinite(dt) and dt > 0):
+            raise InvalidRequestError(f"dt: must be > 0 s, got {dt!r}", field="dt")
+        n_sub = round(control_dt / dt)
+        if n_sub < 1 or abs(n_sub * dt - control_dt) > 1e-9 * control_dt:
+            raise InvalidRequestError(
+                f"control_dt: must be a positive multiple of dt = {dt:g} s, got {control_dt!r}",
+                field="control_dt",
+            )
+        opts = dict(dynamics_options or {})
+        unknown = set(opts) - {"added_mass", "drag", "restoring"}
+        if unknown:
+            raise InvalidRequestError(
+                f"dynamics_options.{sorted(unknown)[0]}: unknown; allowed: added_mass, drag, "
+                "restoring",
+                field="dynamics_options",
+            )
+        self.robot = robot
+        self.model_error = float(model_error)
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise InvalidRequestError(f"seed: must be an integer >= 0, got {seed!r}", field="seed")
+        self.seed = int(seed)
+        self.thrusters = thrusters
+        self.controller_name = controller
+        self.dt = float(dt)
+        self.control_dt = float(control_dt)
+        self.n_sub = n_sub
+        self.dynamics_options = opts
+        self.nominal = Dynamics(robot, **opts)
+        self.plant_robot = perturbed_robot(robot, self.model_error, self.seed)
+        self.plant_dyn = (
+            self.nominal if self.plant_robot is robot else Dynamics(self.plant_robot, **opts)
+        )
+        self._plant = build_plant(self.plant_robot, self.plant_dyn, thrusters, self.dt, n_sub)
+        self._computed_torque = build_computed_torque(self.nominal)
+        self._sat_terms = (
+            build_saturation_terms(self.nominal, np.asarray(robot.allocation_matrix))
+            if controller == "saturation"
+            else None
+        )
+        self._qp = AllocationQP(
+            robot.allocation_matrix, robot.actuator_limits, backend=allocation_backend
+        )
+        self.allocation_backend = allocation_backend
+        self.build_time = time.perf_counter() - t0
+
+    @property
+    def functions(self) -> dict:
+        """The CasADi Functions: ``plant_rhs``, ``plant_period``, ``plant_outputs``,
+        ``computed_torque`` and, for the saturation controller, ``saturation_terms``."""
+        f = dict(self._plant.functions)
+        f["computed_torque"] = self._computed_torque
+        if self._sat_terms is not None:
+            f["saturation_terms"] = self._sat_terms
+        return f
+
+    def run(
+        self,
+        plan: Plan,
+        *,
+        faults: Any = None,
+        noise: Any = None,
+        gains: Mapping | None = None,
+        duration: float | None = None,
+        initial_state: Mapping[str, Any] | None = None,
+    ) -> Rollout:
+        """Simulate ``plan`` in closed loop; see :func:`simulate` for the arguments."""
+        robot = self.robot
+        nd, pt, p = robot.n_dof, robot.n_thrusters, robot.n_actuators
+        if plan.q.shape[1] != nd or plan.F.shape[1] != p:
+            raise InvalidRequestError(
+                f"plan: a plan for robot {plan.robot_name!r} ({plan.q.shape[1]} dof, "
+                f"{plan.F.shape[1]} actuators) cannot be flown by robot {robot.name!r} "
+                f"({nd} dof, {p} actuators)",
+                field="plan",
+            )
+        faults = robot.normalize_faults(plan.faults if faults is None else faults)
+        sensor = SensorNoise.from_request(robot, noise)
+        g = resolve_gains(robot, gains, self.controller_name)
+        T = plan.duration if duration is None else float(duration)
+        if not (np.isfinite(T) and T > 0):
+            raise InvalidRequestError(
+                f"duration: must be > 0 s, got {duration!r}", field="duration"
+            )
+        dtc = self.control_dt
+        K = max(1, round(T / dtc))
+        t = np.arange(K + 1) * dtc
+        refs = References.from_plan(plan, t)
+        x0 = self._initial_state(plan, initial_state)
+        sub_t = t[:-1, None] + self.dt * np.arange(self.n_sub)[None, :]  # (K, n_sub)
+        plant_masks = robot.fault_mask(faults, sub_t.ravel()).reshape(K, self.n_sub, p)
+        ctrl_masks = robot.fault_mask(faults, t[:-1]).reshape(K, p)
+        meas_noise = sensor.draw(self.seed, K)
+
+        t_wall = time.perf_counter()
+        controller = self._controller(plan, refs, g)
+        flight = self._fly(controller, x0, meas_noise, ctrl_masks, plant_masks)
+        wall = time.perf_counter() - t_wall
+
+        X, F_cmd = flight.X, flight.F_cmd
+        outs = self._plant.outputs.map(K)
+        F_del, i_m, V_m, P, drag, _, w_dot = (
+            np.asarray(o).T for o in outs(X[:-1].T, F_cmd.T, plant_masks[:, 0, :].T)
+        )
+        ee = np.asarray(self.plant_dyn.functions["ee_position"].map(K + 1)(X[:, :nd].T)).T
+        settings = {
+            "dt": self.dt,
+            "control_dt": dtc,
+            "thrusters": self.thrusters,
+            "controller": self.controller_name,
+            "allocation_backend": self.allocation_backend,
+            "noise": sensor.settings,
+            "model_error": self.model_error,
+            "seed": self.seed,
+            "gains": {k: v.tolist() for k, v in g.items()},
+            "dynamics_options": dict(self.dynamics_options),
+            "joint_motor_efficiency": JOINT_MOTOR_EFFICIENCY,
+        }
+        fields = {
+            "t": _ro(t),
+            "q": _ro(X[:, :nd]),
+            "w": _ro(X[:, nd : 2 * nd]),
+            "q_ref": _ro(refs.q),
+            "w_ref": _ro(refs.w),
+            "ee": _ro(ee),
+            "ee_ref": _ro(refs.ee),
+            "F_cmd": _ro(F_cmd),
+            "F_delivered": _ro(F_del),
+            "tau_cmd": _ro(flight.tau),
+            "motor_current": _ro(i_m.reshape(K, pt)),
+            "motor_voltage": _ro(V_m.reshape(K, pt)),
+            "power": _ro(P),
+            "drag": _ro(drag),
+            "w_dot": _ro(w_dot),
+            "mask": _ro(ctrl_masks),
+            "method": plan.method,
+            "robot_name": robot.name,
+            "task_name": plan.task_name,
+            "faults": tuple(faults),
+            "actuator_names": tuple(robot.actuator_names),
+            "actuator_limits": _ro(np.array(robot.actuator_limits)),
+        }
+        metrics = {
+            **metrics_of(fields, plant_masks[:, 0, :]),
+            "wall_time": wall,
+            "wall_time_ratio": wall / float(t[-1] - t[0]),
+            "build_time": self.build_time,
+            "allocation_unmet_max": float(np.nanmax(flight.unmet)),
+            "allocation_status": flight.statuses,
+            "diverged": bool(not np.all(np.isfinite(X))),
+            **controller.metrics(flight.unmet),
+        }
+        return Rollout(**fields, settings=settings, metrics=metrics)
+
+    def _initial_state(self, plan: Plan, initial_state: Mapping[str, Any] | None) -> np.ndarray:
+        """Plant state ``[q, w, s]`` at ``t_0``: the plan's start (or ``initial_state``),
+        thrusters at rest."""
+        q0 = np.array(plan.q[0], dtype=float)
+        w0 = np.array(plan.w[0], dtype=float)
+        if initial_state is not None:
+            q0 = np.asarray(initial_state.get("q", q0), dtype=float)
+            w0 = np.asarray(initial_state.get("w", w0), dtype=float)
+        s0 = self._plant.thruster_model.initial_state()
+        return np.concatenate([q0, w0, s0])
+
+    def _controller(
+        self, plan: Plan, refs: References, gains: Mapping[str, np.ndarray]
+    ) -> Controller:
+        """A fresh controller of this loop's kind for one run."""
+        if self.controller_name == "saturation":
+            jerk_refs = JerkReferences.from_plan(self.nominal, plan, refs)
+            return SaturationLaw(self._sat_terms, self.robot, gains, jerk_refs, self.control_dt)
+        return ComputedTorque(self._computed_torque, self._qp, gains, refs, self.control_dt)
+
+    def _fly(
+        self,
+        controller: Controller,
+        x0: np.ndarray,
+        meas_noise: np.ndarray,
+        ctrl_masks: np.ndarray,
+        plant_masks: np.ndarray,
+    ) -> _Flight:
+        """Run the loop from ``x0`` for ``K = len(meas_noise)`` control periods.
+
+        ``meas_noise`` (K, 2 (6+n)) is added to the true ``[q, w]``; ``ctrl_masks`` (K, p)
+        is the health mask the controller knows, ``plant_masks`` (K, n_sub, p) the one
+        the plant enforces per RK4 step. A non-finite plant state stops the loop: the
+        rest of the record is NaN (``diverged`` in the metrics).
+        """
+        nd, p = self.robot.n_dof, self.robot.n_actuators
+        K = meas_noise.shape[0]
+        X = np.empty((K + 1, x0.size))
+        X[0] = x0
+        F_cmd = np.empty((K, p))
+        tau = np.empty((K, nd))
+        unmet = np.full(K, np.nan)
+        statuses: dict[str, int] = {}
+        period = self._plant.period
+        x = x0
+        for k in range(K):
+            y = x[: 2 * nd] + meas_noise[k]
+            cmd = controller.command(k, y, ctrl_masks[k])
+            statuses[cmd.status] = statuses.get(cmd.status, 0) + 1
+            unmet[k] = cmd.unmet
+            x = np.asarray(period(x, cmd.F, plant_masks[k].T)).ravel()
+            F_cmd[k], tau[k] = cmd.F, cmd.tau
+            if not np.all(np.isfinite(x)):
+                X[k + 1 :] = np.nan
+                F_cmd[k + 1 :] = np.nan
+                tau[k + 1 :] = np.nan
+                break
+            X[k + 1] = x
+        return _Flight(X, F_cmd, tau, unmet, statuses)
+
+
+def simulate(
+    robot: Robot,
+    plan: Plan,
+    *,
+    faults: Any = None,
+    noise: Any = None,
+    model_error: float = 0.0,
+    seed: int = 0,
+    thrusters: str = "healey",
+    controller: str = "computed-torque",
+    allocation_backend: str = "osqp",
+    dt: float = 0.002,
+    control_dt: float = 0.01,
+    gains: Mapping | None = None,
+    duration: float | None = None,
+    dynamics_options: Mapping[str, bool] | None = None,
+    initial_state: Mapping[str, Any] | None = None,
+) -> Rollout:
+    """Simulate ``plan`` on ``robot`` in closed loop.
+
+    Parameters
+    ----------
+    robot
+        The robot the plan was made for (with the same actuator-limit overrides).
+    plan
+        The plan: joint references ``q, w, w_dot`` are tracked (linear interpolation).
+    faults
+        ``[(actuator, time_s), ...]``; default ``plan.faults``. Known to the controller
+        (the allocation zeroes failed actuators) and enforced in the plant.
+    noise
+        ``None``, ``"paper"`` (:data:`~planner.simulation.noise.PAPER_NOISE`) or
+        ``{channel: (mean, std)}`` with the channels of
+        :data:`~planner.simulation.noise.NOISE_CHANNELS` (units there), added to the
+        measured state at every control step.
+    model_error
+        Relative parameter error ``e`` of the plant in ``[0, 0.9]`` (0.1 = 10 %).
+    seed
+        Seeds the model error and the noise: same seed, same rollout.
+    thrusters
+        ``"healey"`` (default), ``"first-order"`` or ``"ideal"``.
+    controller
+        ``"computed-torque"`` (default: computed torque + allocation QP) or
+        ``"saturation"`` (the paper's dynamic-state-feedback law with the fault-saturation
+        matrix, eqs. 30-37; see :class:`planner.simulation.saturation.SaturationLaw`).
+    allocation_backend
+        :class:`problems.allocation.AllocationQP` backend (default ``"osqp"``).
+    dt, control_dt
+        Plant RK4 step and control period [s].
+    gains
+        ``{"k_p", "k_d", "k_i"}`` (computed torque) or ``{"k_1", "k_2", "k_3", "k_sat"}``
+        (saturation law; ``k_1 k_2 > k_3`` required, ``k_sat`` a scalar >= 0, 0 switches the
+        saturation weights off) as scalars or (6+n,) arrays; default
+        :func:`~planner.simulation.gains.default_gains`.
+    duration
+        Simulated time [s]; default the plan's duration (references held at the end).
+    dynamics_options
+        ``added_mass``, ``drag``, ``restoring`` switches for plant and controller.
+    initial_state
+        ``{"q": ..., "w": ...}`` of the plant; default the plan's start.
+
+    Returns
+    -------
+    Rollout
+        Time series and :func:`~planner.simulation.rollout.rollout_metrics`, plus
+        ``wall_time`` [s] of the loop, ``wall_time_ratio`` (wall / simulated time) and
+        ``build_time`` [s]. The saturation controller adds ``saturation_clip_time`` [s]
+        (time its ``F_d`` was clipped at the limit margin), ``saturation_weight_max``
+        (largest ``hbar_i`` of a healthy actuator) and ``jerk_unmet_max``
+        (``max |eta nu + gamma - v|`` [m/s^3, rad/s^3]; its ``allocation_unmet_max`` is
+        the same number, there being no QP).
+    """
+    loop = ClosedLoop(
+        robot,
+        model_error=model_error,
+        seed=seed,
+        thrusters=thrusters,
+        dt=dt,
+        control_dt=control_dt,
+        allocation_backend=allocation_backend,
+        controller=controller,
+        dynamics_options=dynamics_options,
+    )
+    return loop.run(
+        plan,
+        faults=faults,
+        noise=noise,
+        gains=gains,
+        duration=duration,
+        initial_state=initial_state,
+    )

@@ -1,0 +1,122 @@
+"""Sensor noise of the closed loop: seeded Gaussian noise added to the measured ``(q, w)``.
+
+A request names it ``None``, ``"paper"`` (:data:`PAPER_NOISE`) or ``{channel: (mean,
+std)}`` with the channels of :data:`NOISE_CHANNELS` (units there; degrees are converted
+to radians here).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from models.errors import InvalidRequestError, UnknownNameError
+from models.robot import Robot
+
+__all__ = ["NOISE_CHANNELS", "PAPER_NOISE", "SensorNoise"]
+
+#: channel -> (unit, how it enters): noise is added to the measured state.
+NOISE_CHANNELS = MappingProxyType(
+    {
+        "position": "m, on x, y, z",
+        "angle_deg": "deg, on roll, pitch, yaw",
+        "joint_deg": "deg, on the joint angles",
+        "velocity": "m/s, on u, v, w",
+        "angular_rate_deg": "deg/s, on p, q, r",
+        "joint_rate_deg": "deg/s, on the joint rates",
+    }
+)
+
+#: The paper's sensor noise (sec. 7.3): 1 mm mean / 1 mm std on positions,
+#: 0.01 deg mean / 0.05 deg std on angles (vehicle and joints).
+PAPER_NOISE: Mapping[str, tuple[float, float]] = MappingProxyType(
+    {
+        "position": (1e-3, 1e-3),
+        "angle_deg": (0.01, 0.05),
+        "joint_deg": (0.01, 0.05),
+    }
+)
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Mean and standard deviation of the noise on the measured ``[q, w]``.
+
+    Attributes
+    ----------
+    mean, std : (2 (6+n),) [m, rad, m/s, rad/s]
+        Per measured coordinate, in the state's own units.
+    settings : dict
+        The validated request, channel -> ``[mean, std]`` in the channel's units (what a
+        rollout's ``settings["noise"]`` records).
+    """
+
+    mean: np.ndarray
+    std: np.ndarray
+    settings: dict
+
+    @classmethod
+    def from_request(cls, robot: Robot, noise: Any) -> SensorNoise:
+        """Validate ``noise`` (``None``, ``"paper"`` or a dict of channels) for ``robot``.
+
+        Raises
+        ------
+        UnknownNameError
+            A preset other than ``"paper"``.
+        InvalidRequestError
+            An unknown channel, or a pair that is not ``(finite mean, std >= 0)``.
+        """
+        nd = robot.n_dof
+        mean, std = np.zeros(2 * nd), np.zeros(2 * nd)
+        if noise is None:
+            return cls(mean, std, {})
+        if isinstance(noise, str):
+            if noise != "paper":
+                raise UnknownNameError(
+                    f"noise: unknown preset {noise!r}; available: ['paper'] or a dict of "
+                    f"channel -> (mean, std) with channels {list(NOISE_CHANNELS)}",
+                    field="noise",
+                )
+            noise = PAPER_NOISE
+        if not isinstance(noise, Mapping):
+            raise InvalidRequestError("noise: must be None, 'paper' or a dict", field="noise")
+        d2r = np.pi / 180.0
+        slots = {
+            "position": (slice(0, 3), 1.0),
+            "angle_deg": (slice(3, 6), d2r),
+            "joint_deg": (slice(6, nd), d2r),
+            "velocity": (slice(nd, nd + 3), 1.0),
+            "angular_rate_deg": (slice(nd + 3, nd + 6), d2r),
+            "joint_rate_deg": (slice(nd + 6, 2 * nd), d2r),
+        }
+        clean = {}
+        for key, val in noise.items():
+            if key not in slots:
+                raise InvalidRequestError(
+                    f"noise.{key}: unknown channel; allowed: {list(NOISE_CHANNELS)}",
+                    field=f"noise.{key}",
+                )
+            try:
+                m, s = (float(v) for v in val)
+            except (TypeError, ValueError):
+                raise InvalidRequestError(
+                    f"noise.{key}: must be (mean, std), got {val!r}", field=f"noise.{key}"
+                ) from None
+            if not (np.isfinite(m) and np.isfinite(s) and s >= 0):
+                raise InvalidRequestError(
+                    f"noise.{key}: mean must be finite and std >= 0, got {val!r}",
+                    field=f"noise.{key}",
+                )
+            sl, k = slots[key]
+            mean[sl], std[sl] = m * k, s * k
+            clean[key] = [m, s]
+        return cls(mean, std, clean)
+
+    def draw(self, seed: int, n_steps: int) -> np.ndarray:
+        """(n_steps, 2 (6+n)) noise samples, one row per control step, seeded by ``seed``."""
+        rng = np.random.default_rng(seed)
+        return self.mean + self.std * rng.standard_normal((n_steps, self.mean.size))
