@@ -1,4 +1,4 @@
-"""``uvms-plan compare``: several methods on one robot / task / fault scenario, side by side.
+"""Several methods on one robot / task / fault scenario, side by side (``uvms-plan compare``).
 
 A *scenario* is a TOML file (named ones in ``planner/scenarios/``; copy one and edit it)::
 
@@ -37,7 +37,6 @@ The report folder gets ``report.txt`` (the printed table and the claims), ``repo
 
 from __future__ import annotations
 
-import argparse
 import csv
 import importlib.resources
 import json
@@ -52,21 +51,18 @@ from typing import Any
 import numpy as np
 import tomllib
 
-from models.errors import InvalidRequestError, UnknownNameError, UVMSPlannerError
+from models.errors import InvalidRequestError, UnknownNameError
 from models.robot import Robot, load_robot
 
 __all__ = [
     "TABLE_COLUMNS",
     "Comparison",
     "Scenario",
-    "add_compare_arguments",
-    "add_simulate_arguments",
     "format_table",
+    "jsonable",
     "list_scenarios",
     "load_scenario",
-    "run_compare",
     "run_comparison",
-    "run_simulate",
 ]
 
 #: (column, metric key, source) of the printed table; source "plan" or "sim".
@@ -372,13 +368,15 @@ def _check_claims(scn: Scenario, rows: dict) -> list[dict]:
     return out
 
 
-def _jsonable(x: Any) -> Any:
+def jsonable(x: Any) -> Any:
+    """``x`` with numpy arrays and scalars as Python lists and numbers, dict keys as
+    strings, and NaN / infinities as ``None`` (strict JSON)."""
     if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
+        return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
-        return [_jsonable(v) for v in x]
+        return [jsonable(v) for v in x]
     if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
+        return jsonable(x.tolist())
     if isinstance(x, np.generic):
         x = x.item()
     if isinstance(x, float) and not math.isfinite(x):
@@ -517,7 +515,7 @@ def run_comparison(
             "claims": claims,
             "methods": rows,
         }
-        (d / "report.json").write_text(json.dumps(_jsonable(doc), indent=1))
+        (d / "report.json").write_text(json.dumps(jsonable(doc), indent=1))
         with open(d / "metrics.csv", "w", newline="") as fh:
             wr = csv.writer(fh)
             wr.writerow(["method", "status", *table["columns"]])
@@ -566,116 +564,3 @@ def _report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> 
         "[m/s]; wall/sim simulation wall time / simulated time.",
     ]
     return "\n".join(out)
-
-
-# ------------------------------------------------------------------------------- CLI
-def add_compare_arguments(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``uvms-plan compare``."""
-    parser.add_argument(
-        "scenario", nargs="?", help="scenario name (see --list) or path to a scenario .toml"
-    )
-    parser.add_argument("--list", action="store_true", help="list the named scenarios")
-    parser.add_argument("--methods", help="comma-separated method labels/names to run")
-    parser.add_argument("--out", default=None, help="report folder (default: compare-<name>)")
-    parser.add_argument("--no-sim", action="store_true", help="plans only, no closed loop")
-    parser.add_argument("--no-plots", action="store_true", help="do not write PNGs")
-    parser.add_argument(
-        "--show-scenario",
-        action="store_true",
-        help="print the scenario file (to copy and edit) and exit",
-    )
-
-
-def run_compare(args: argparse.Namespace) -> int:
-    """Run ``uvms-plan compare``; 0 on success, 1 if any method failed, 2 on bad input."""
-    import sys
-
-    if args.list:
-        for k, v in list_scenarios().items():
-            print(f"{k:28s} {v}")
-        return 0
-    if not args.scenario:
-        print("compare: give a scenario name or file (--list shows the names)", file=sys.stderr)
-        return 2
-    try:
-        scn = load_scenario(args.scenario)
-        if args.show_scenario:
-            print(Path(scn.source).read_text())
-            return 0
-        methods = [m.strip() for m in args.methods.split(",")] if args.methods else None
-        out = args.out or f"compare-{scn.name}"
-        res = run_comparison(
-            scn, methods=methods, out_dir=out, simulate=not args.no_sim, plots=not args.no_plots
-        )
-    except UVMSPlannerError as e:
-        print(f"compare: error: {e}", file=sys.stderr)
-        return 2
-    print(res.text)
-    print(f"\nreport written to {out}/ ({len(res.files)} files)")
-    return 1 if any(r["status"] != "ok" for r in res.rows.values()) else 0
-
-
-def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``uvms-plan simulate``."""
-    parser.add_argument("plan", help="plan file (.npz, written by `uvms-plan plan`)")
-    parser.add_argument("--robot", help="robot preset or file (default: the plan's robot)")
-    parser.add_argument(
-        "--noise", default=None, help="'paper' or JSON {channel: [mean, std]} (default: none)"
-    )
-    parser.add_argument("--model-error", type=float, default=0.0)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--thrusters", default="healey", choices=["healey", "first-order", "ideal"])
-    parser.add_argument("--dt", type=float, default=0.002, help="plant step [s]")
-    parser.add_argument("--control-dt", type=float, default=0.01, help="control period [s]")
-    parser.add_argument(
-        "--faults", default=None, help="JSON [[actuator, time], ...] (default: the plan's faults)"
-    )
-    parser.add_argument(
-        "--controller",
-        default="computed-torque",
-        choices=["computed-torque", "saturation"],
-        help="closed-loop controller (default: computed-torque; 'saturation' is the "
-        "paper's dynamic-state-feedback law, eqs. 30-37)",
-    )
-    parser.add_argument("--out", default=None, help="write the metrics as JSON to this file")
-
-
-def run_simulate(args: argparse.Namespace) -> int:
-    """Run ``uvms-plan simulate``: print the rollout metrics as JSON; 0 ok, 2 bad input."""
-    import sys
-
-    from planner.plan_result import Plan
-    from planner.simulation import simulate
-
-    try:
-        plan = Plan.load(args.plan)
-        robot = load_robot(args.robot or plan.robot_name)
-        noise = args.noise
-        if noise and noise != "paper":
-            try:
-                noise = json.loads(noise)
-            except json.JSONDecodeError as e:
-                raise InvalidRequestError(
-                    f"--noise: not 'paper' nor JSON: {e}", field="noise"
-                ) from None
-        faults = json.loads(args.faults) if args.faults else None
-        ro = simulate(
-            robot,
-            plan,
-            faults=faults,
-            noise=noise,
-            model_error=args.model_error,
-            seed=args.seed,
-            thrusters=args.thrusters,
-            controller=getattr(args, "controller", "computed-torque"),
-            dt=args.dt,
-            control_dt=args.control_dt,
-        )
-    except (UVMSPlannerError, json.JSONDecodeError) as e:
-        print(f"simulate: error: {e}", file=sys.stderr)
-        return 2
-    doc = json.dumps(_jsonable({"settings": ro.settings, "metrics": ro.metrics}), indent=1)
-    if args.out:
-        Path(args.out).write_text(doc)
-    print(doc)
-    return 0

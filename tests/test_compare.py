@@ -10,14 +10,8 @@ import numpy as np
 import pytest
 
 from models.errors import InvalidRequestError, UnknownNameError
-from planner.compare import (
-    add_compare_arguments,
-    list_scenarios,
-    load_scenario,
-    parse_table,
-    run_compare,
-    run_comparison,
-)
+from planner.cli import compare as compare_cli
+from planner.compare import list_scenarios, load_scenario, parse_table, run_comparison
 
 SHORT = """
 description = "short test scenario: 1 m line in 3 s, one fault"
@@ -162,11 +156,11 @@ def test_cli_no_sim(tmp_path, capsys):
     scn = tmp_path / "short.toml"
     scn.write_text(SHORT)
     parser = argparse.ArgumentParser()
-    add_compare_arguments(parser)
+    compare_cli.add_arguments(parser)
     args = parser.parse_args(
         [str(scn), "--methods", "pseudoinverse", "--no-sim", "--out", str(tmp_path / "o")]
     )
-    assert run_compare(args) == 0
+    assert compare_cli.run(args) == 0
     text = capsys.readouterr().out
     assert "pseudoinverse" in text and "broken" not in text
     assert (tmp_path / "o" / "path.png").exists()

@@ -1,0 +1,103 @@
+"""Arguments that several subcommands share: faults ``T1@6``, method options ``KEY=VALUE``
+and a task given as ``--task`` / ``--task-params``.
+
+The parsers raise :class:`models.errors.InvalidRequestError` naming the option, which
+:func:`planner.cli.main` prints as ``uvms-plan <command>: error: ...`` (exit code 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from typing import Any
+
+from models.errors import InvalidRequestError
+
+__all__ = [
+    "add_fault_argument",
+    "add_option_arguments",
+    "add_task_arguments",
+    "method_options",
+    "parse_faults",
+    "task_spec",
+]
+
+
+def add_task_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--task NAME|FILE.json`` and ``--task-params JSON``."""
+    parser.add_argument(
+        "--task", default="square", help="task name (see `uvms-plan tasks`) or .json spec"
+    )
+    parser.add_argument(
+        "--task-params", default=None, help="task parameters as JSON, e.g. '{\"ramp\": true}'"
+    )
+
+
+def task_spec(task: str, task_params: str | None) -> Any:
+    """The task for :func:`planner.plan`: a ``.json`` file's spec, ``{"name", "params"}``
+    when parameters are given, or the bare name."""
+    params = json.loads(task_params) if task_params else {}
+    if task.endswith(".json"):
+        with open(task, encoding="utf-8") as fh:
+            return json.load(fh)
+    return {"name": task, "params": params} if params else task
+
+
+def add_fault_argument(parser: argparse.ArgumentParser) -> None:
+    """``--fault ACTUATOR@TIME`` (repeatable)."""
+    parser.add_argument(
+        "--fault",
+        action="append",
+        default=[],
+        metavar="ACTUATOR@TIME",
+        help="failed actuator from TIME s on, e.g. T1@6 (repeatable)",
+    )
+
+
+def parse_faults(items: Sequence[str]) -> list[tuple[str | int, float]]:
+    """``["T1@6", "4:6.5"]`` -> ``[("T1", 6.0), (4, 6.5)]`` (an all-digit actuator is an
+    index; ``ACTUATOR:TIME`` is accepted too)."""
+    faults = []
+    for item in items or ():
+        act, _, time = item.partition("@" if "@" in item else ":")
+        if not time:
+            raise InvalidRequestError(
+                f"--fault {item!r}: expected ACTUATOR@TIME (or ACTUATOR:TIME), e.g. T1@6.0",
+                field="faults",
+            )
+        try:
+            t = float(time)
+        except ValueError:
+            raise InvalidRequestError(
+                f"--fault {item!r}: time {time!r} is not a number", field="faults"
+            ) from None
+        faults.append((int(act) if act.isdigit() else act, t))
+    return faults
+
+
+def add_option_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--options JSON`` and ``--option KEY=VALUE`` (repeatable)."""
+    parser.add_argument("--options", default=None, help="method options as one JSON object")
+    parser.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="one method option (value parsed as JSON if it can be); repeatable",
+    )
+
+
+def method_options(options_json: str | None, items: Sequence[str]) -> dict | None:
+    """``--options`` updated by each ``--option KEY=VALUE`` (value as JSON if it parses,
+    else the string); ``None`` when empty."""
+    options = json.loads(options_json) if options_json else {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise InvalidRequestError(f"--option {item!r}: expected KEY=VALUE", field="options")
+        try:
+            options[key] = json.loads(value)
+        except json.JSONDecodeError:
+            options[key] = value
+    return options or None
