@@ -20,7 +20,7 @@ import statistics
 import time
 
 import planner
-from planner.compare import load_scenario
+from planner.comparison import load_scenario
 from planner.simulation import ClosedLoop
 
 

@@ -7,7 +7,7 @@
 """
 
 from planner.api import METHODS, plan
-from planner.compare import Scenario, list_scenarios, load_scenario, run_comparison
+from planner.comparison import Scenario, list_scenarios, load_scenario, run_comparison
 from planner.fourier import FourierSeries, fourier_series, frequency_split
 from planner.metrics import plan_metrics
 from planner.plan_result import Plan

@@ -11,7 +11,7 @@ import pytest
 
 from models.errors import InvalidRequestError, UnknownNameError
 from planner.cli import compare as compare_cli
-from planner.compare import list_scenarios, load_scenario, parse_table, run_comparison
+from planner.comparison import list_scenarios, load_scenario, parse_table, run_comparison
 
 SHORT = """
 description = "short test scenario: 1 m line in 3 s, one fault"

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from models.errors import UVMSPlannerError
-from planner.compare import list_scenarios, load_scenario, run_comparison
+from planner.comparison import list_scenarios, load_scenario, run_comparison
 
 __all__ = ["HELP", "add_arguments", "run"]
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from models.errors import InvalidRequestError, UVMSPlannerError
 from models.robot import load_robot
-from planner.compare import jsonable
+from planner.comparison.report import jsonable
 from planner.plan_result import Plan
 from planner.simulation import CONTROLLERS, THRUSTER_MODELS, simulate
 

@@ -1,0 +1,246 @@
+"""The comparison report: the table of methods, the paper's claims, the report files.
+
+The printed table (:data:`TABLE_COLUMNS`, 4 significant digits) is the same in
+``report.txt``, ``report.json`` and ``metrics.csv``; :func:`parse_table` reads it back.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planner.comparison.scenarios import Scenario
+
+__all__ = [
+    "TABLE_COLUMNS",
+    "check_claims",
+    "format_table",
+    "jsonable",
+    "method_table",
+    "parse_table",
+    "report_document",
+    "report_text",
+    "write_report_files",
+]
+
+#: (column, metric key, source) of the printed table; source "plan" (plan metrics),
+#: "stats" (plan stats) or "sim" (rollout metrics).
+TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
+    ("plan_time_s", "solve_time", "stats"),
+    ("plan_peak/limit", "thrust_peak_ratio_max", "plan"),
+    ("ee_rms_m", "ee_error_rms", "sim"),
+    ("ee_max_m", "ee_error_max", "sim"),
+    ("energy_J", "energy", "sim"),
+    ("drag_int_Ns", "drag_norm_integral", "sim"),
+    ("peak/limit", "thrust_peak_ratio_max", "sim"),
+    ("t_sat_s", "time_at_saturation_total", "sim"),
+    ("veh_acc_max", "vehicle_peak_acceleration", "sim"),
+    ("veh_speed_max", "vehicle_peak_speed", "sim"),
+    ("wall/sim", "wall_time_ratio", "sim"),
+)
+
+
+def _sig(x: Any) -> Any:
+    """Round to the 4 significant digits the table prints (None/str unchanged)."""
+    if isinstance(x, float | int | np.floating) and not isinstance(x, bool):
+        x = float(x)
+        if not math.isfinite(x):
+            return None
+        return float(f"{x:.4g}")
+    return x
+
+
+def _row_values(row: dict) -> list[Any]:
+    """The table values of one method row (None where not available)."""
+    vals = []
+    for _, key, src in TABLE_COLUMNS:
+        d = {
+            "plan": row.get("plan_metrics"),
+            "sim": row.get("sim_metrics"),
+            "stats": row.get("plan_stats"),
+        }[src] or {}
+        vals.append(_sig(d.get(key)))
+    return vals
+
+
+def method_table(rows: dict) -> dict:
+    """``{"columns", "rows"}`` of the printed table from the method ``rows`` (by label)."""
+    return {
+        "columns": [c for c, _, _ in TABLE_COLUMNS],
+        "rows": [
+            {"method": k, "status": r["status"], "values": _row_values(r)} for k, r in rows.items()
+        ],
+    }
+
+
+def format_table(table: dict) -> str:
+    """Plain-text table: one row per method, columns as :data:`TABLE_COLUMNS`."""
+    head = ["method", "status", *table["columns"]]
+    body = []
+    for r in table["rows"]:
+        cells = [r["method"], r["status"]]
+        cells += ["-" if v is None else f"{v:.4g}" for v in r["values"]]
+        body.append(cells)
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
+    lines = [
+        "  ".join(
+            str(c).rjust(w) if i > 1 else str(c).ljust(w)
+            for i, (c, w) in enumerate(zip(cells, widths))
+        )
+        for cells in [head, *body]
+    ]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def parse_table(text: str) -> dict:
+    """Inverse of :func:`format_table` (used by the tests: JSON == printed table)."""
+    lines = [ln for ln in text.strip().splitlines() if ln.strip()]
+    head = lines[0].split()
+    rows = []
+    for ln in lines[2:]:
+        cells = ln.split()
+        n = len(head) - 2
+        label_parts = cells[: len(cells) - n - 1]
+        rows.append(
+            {
+                "method": " ".join(label_parts),
+                "status": cells[len(label_parts)],
+                "values": [None if c == "-" else float(c) for c in cells[-n:]],
+            }
+        )
+    return {"columns": head[2:], "rows": rows}
+
+
+def _metric(row: dict, metric: str) -> Any:
+    if metric.startswith("plan."):
+        return (row.get("plan_metrics") or {}).get(metric[5:])
+    return (row.get("sim_metrics") or {}).get(metric)
+
+
+def check_claims(scn: Scenario, rows: dict) -> list[dict]:
+    """``[{"text", "holds", "detail"}]`` per claim of ``scn`` on the method ``rows``.
+
+    ``holds`` is ``None`` where a method or its metric is not in this run (failed, or
+    plans only), with the reason in ``detail``.
+    """
+    out = []
+    for c in scn.claims:
+        row = rows.get(c["method"])
+        v = _metric(row, c["metric"]) if row else None
+        holds, detail = None, ""
+        if row is None:
+            detail = f"method {c['method']!r} not in this run"
+        elif not isinstance(v, int | float):
+            detail = f"{c['method']}: {c['metric']} not available ({row['status']})"
+        elif "less_than" in c:
+            other = rows.get(c["less_than"])
+            w = _metric(other, c["metric"]) if other else None
+            if not isinstance(w, int | float):
+                detail = f"{c['less_than']}: {c['metric']} not available"
+            else:
+                holds = bool(v < w)
+                detail = f"{c['metric']}: {c['method']} {v:.4g} vs {c['less_than']} {w:.4g}"
+        elif "at_most" in c:
+            holds = bool(v <= float(c["at_most"]))
+            detail = f"{c['metric']}: {c['method']} {v:.4g} (at most {c['at_most']})"
+        else:
+            holds = bool(v >= float(c["at_least"]))
+            detail = f"{c['metric']}: {c['method']} {v:.4g} (at least {c['at_least']})"
+        out.append({"text": c["text"], "holds": holds, "detail": detail})
+    return out
+
+
+def report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> str:
+    """What ``report.txt`` holds and ``uvms-plan compare`` prints: the scenario line, the
+    table, the failures, the claims and a legend of the columns."""
+    out = [
+        f"scenario: {scn.name}  (robot {scn.robot}, thrusters {scn.thrusters}, "
+        f"model error {scn.model_error:g}, noise {scn.noise or 'none'}, seed {scn.seed})"
+    ]
+    if scn.description:
+        out.append(scn.description)
+    out += ["", format_table(table)]
+    errs = [(k, r["error"]) for k, r in rows.items() if r.get("error")]
+    if errs:
+        out += ["", "failures:"] + [f"  {k}: {e}" for k, e in errs]
+    if claims:
+        out += ["", "paper's claims in this run:"]
+        for c in claims:
+            verdict = {True: "yes", False: "NO", None: "n/a"}[c["holds"]]
+            out.append(f"  [{verdict}] {c['text']} -- {c['detail']}")
+    out += [
+        "",
+        "columns: plan_time_s planning wall time [s]; plan_peak/limit the plan's "
+        "feedforward peak |F|/limit; ee_rms_m, ee_max_m closed-loop end-effector error "
+        "[m]; energy_J electrical energy [J]; drag_int_Ns int |D w| dt [N s]; peak/limit "
+        "delivered peak |F|/limit; t_sat_s time any healthy actuator is saturated [s]; "
+        "veh_acc_max, veh_speed_max vehicle peak linear acceleration [m/s^2] and speed "
+        "[m/s]; wall/sim simulation wall time / simulated time.",
+    ]
+    return "\n".join(out)
+
+
+def jsonable(x: Any) -> Any:
+    """``x`` with numpy arrays and scalars as Python lists and numbers, dict keys as
+    strings, and NaN / infinities as ``None`` (strict JSON)."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def report_document(
+    scn: Scenario, faults: list, table: dict, claims: list[dict], rows: dict
+) -> dict:
+    """The ``report.json`` document (schema ``uvms-planner/compare-report/1``), JSON-able.
+
+    ``faults`` are the scenario's faults as ``(index, time [s])`` of its robot.
+    """
+    doc = {
+        "schema": "uvms-planner/compare-report/1",
+        "scenario": {
+            "name": scn.name,
+            "description": scn.description,
+            "robot": scn.robot,
+            "task": scn.task,
+            "faults": [list(f) for f in faults],
+            "actuator_limits": scn.actuator_limits,
+            "noise": scn.noise,
+            "model_error": scn.model_error,
+            "seed": scn.seed,
+            "thrusters": scn.thrusters,
+            "simulation": scn.simulation,
+            "source": scn.source,
+        },
+        "table": table,
+        "claims": claims,
+        "methods": rows,
+    }
+    return jsonable(doc)
+
+
+def write_report_files(out_dir: Path, text: str, document: dict, table: dict) -> list[str]:
+    """Write ``report.txt``, ``report.json`` and ``metrics.csv`` into ``out_dir``."""
+    (out_dir / "report.txt").write_text(text + "\n")
+    (out_dir / "report.json").write_text(json.dumps(document, indent=1))
+    with open(out_dir / "metrics.csv", "w", newline="") as fh:
+        wr = csv.writer(fh)
+        wr.writerow(["method", "status", *table["columns"]])
+        for r in table["rows"]:
+            wr.writerow(
+                [r["method"], r["status"], *["" if v is None else repr(v) for v in r["values"]]]
+            )
+    return [str(out_dir / n) for n in ("report.txt", "report.json", "metrics.csv")]

@@ -1,0 +1,194 @@
+"""Running a comparison: plan with every method of a scenario, fly each plan in closed loop,
+check the claims, write the report.
+
+The report folder gets ``report.txt`` (the printed table and the claims), ``report.json``
+(the same table, the claims, every metric), ``metrics.csv`` (the table) and the PNGs of
+:mod:`planner.plots`. A method that fails (planning or simulation) is a row with status
+``failed`` (or ``sim-failed``) and its error message, not a crash.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from models.robot import Robot
+from planner.api import plan as plan_task
+from planner.comparison.report import (
+    check_claims,
+    method_table,
+    report_document,
+    report_text,
+    write_report_files,
+)
+from planner.comparison.scenarios import Scenario, load_scenario
+from planner.plan_result import Plan
+from planner.plots import plot_all, series_from
+from planner.simulation import ClosedLoop, Rollout
+
+__all__ = ["Comparison", "run_comparison"]
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Result of :func:`run_comparison`.
+
+    ``rows``: per method label ``{"method", "status", "error", "plan_metrics",
+    "plan_stats", "sim_metrics"}``; ``table``: ``{"columns", "rows"}`` exactly as printed
+    (values rounded to 4 significant digits, ``None`` where not available);
+    ``claims``: ``[{"text", "holds" (True/False/None), "detail"}]``; ``files``: written.
+    """
+
+    scenario: Scenario
+    rows: dict
+    table: dict
+    claims: tuple
+    text: str
+    files: tuple = ()
+    plans: dict = field(default_factory=dict, repr=False, compare=False)
+    rollouts: dict = field(default_factory=dict, repr=False, compare=False)
+
+
+class _MethodRun(NamedTuple):
+    """One method's report row, and its plan and rollout where they were made."""
+
+    row: dict
+    plan: Plan | None
+    rollout: Rollout | None
+
+
+def run_comparison(
+    scenario: Scenario | str | os.PathLike,
+    *,
+    methods: list[str] | None = None,
+    out_dir: str | os.PathLike | None = None,
+    simulate: bool = True,
+    plots: bool = True,
+) -> Comparison:
+    """Plan with every method of the scenario, simulate each, check the claims, and write
+    the report into ``out_dir`` (if given).
+
+    Parameters
+    ----------
+    scenario
+        A :class:`Scenario`, a scenario name or a path to a scenario file.
+    methods
+        Method labels or method names to keep (default: all of the scenario's); a name
+        not in the scenario is added with default options.
+    simulate
+        ``False``: plans only (the table's closed-loop columns are empty, plots from the
+        plans).
+    plots
+        Write the PNGs (needs matplotlib).
+    """
+    scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    robot = scn.load_robot()
+    faults = robot.normalize_faults(scn.faults)
+    sim_opts = dict(scn.simulation)
+    loop = None
+    if simulate:
+        loop = ClosedLoop(
+            robot,
+            model_error=scn.model_error,
+            seed=scn.seed,
+            thrusters=scn.thrusters,
+            dt=sim_opts.get("dt", 0.002),
+            control_dt=sim_opts.get("control_dt", 0.01),
+            allocation_backend=sim_opts.get("allocation_backend", "osqp"),
+        )
+    rows: dict[str, dict] = {}
+    plans: dict[str, Plan] = {}
+    rollouts: dict[str, Rollout] = {}
+    for spec in _method_specs(scn, methods):
+        label = spec["label"]
+        run = _run_method(spec, scn, robot, faults, loop)
+        rows[label] = run.row
+        if run.plan is not None:
+            plans[label] = run.plan
+        if run.rollout is not None:
+            rollouts[label] = run.rollout
+
+    table = method_table(rows)
+    claims = check_claims(scn, rows)
+    text = report_text(scn, table, claims, rows)
+    files: list[str] = []
+    if out_dir is not None:
+        d = Path(out_dir)
+        d.mkdir(parents=True, exist_ok=True)
+        doc = report_document(scn, faults, table, claims, rows)
+        files = write_report_files(d, text, doc, table)
+        if plots and plans:
+            series = [series_from(k, plans[k], rollouts.get(k)) for k in plans]
+            files += plot_all(
+                series,
+                d,
+                dof_names=robot.dof_names,
+                actuator_names=robot.actuator_names,
+                limits=robot.actuator_limits,
+                faults=list(faults),
+                title=scn.name,
+            )
+    return Comparison(scn, rows, table, tuple(claims), text, tuple(files), plans, rollouts)
+
+
+def _method_specs(scn: Scenario, methods: list[str] | None) -> list[dict]:
+    """The scenario's method specs, or those named in ``methods`` (label or method name;
+    an unknown name gets default options)."""
+    specs = list(scn.methods)
+    if not methods:
+        return specs
+    keep = []
+    for m in methods:
+        found = [s for s in specs if m in (s["label"], s["method"])]
+        keep += found or [{"method": m, "label": m, "options": {}}]
+    return keep
+
+
+def _run_method(
+    spec: dict, scn: Scenario, robot: Robot, faults: list, loop: ClosedLoop | None
+) -> _MethodRun:
+    """Plan one method (and fly it if ``loop``); a failure is the row's status."""
+    row: dict[str, Any] = {
+        "method": spec["method"],
+        "options": spec["options"],
+        "status": "ok",
+        "error": None,
+    }
+    t0 = time.perf_counter()
+    try:
+        pl = plan_task(
+            robot,
+            scn.task,
+            method=spec["method"],
+            faults=faults,
+            options=spec["options"] or None,
+            dynamics=None,
+        )
+    except Exception as e:
+        row.update(status="failed", error=f"plan: {type(e).__name__}: {e}")
+        return _MethodRun(row, None, None)
+    row["plan_time"] = time.perf_counter() - t0
+    row["plan_metrics"] = pl.metrics
+    row["plan_stats"] = dict(pl.stats)
+    row["plan_stats"].setdefault("solve_time", row["plan_time"])
+    if loop is None:
+        return _MethodRun(row, pl, None)
+    sim_opts = scn.simulation
+    try:
+        ro = loop.run(
+            pl,
+            faults=faults,
+            noise=scn.noise,
+            gains=sim_opts.get("gains"),
+            duration=sim_opts.get("duration"),
+        )
+    except Exception as e:
+        row.update(status="sim-failed", error=f"simulate: {type(e).__name__}: {e}")
+        return _MethodRun(row, pl, None)
+    row["sim_metrics"] = ro.metrics
+    if ro.metrics.get("diverged"):
+        row["status"] = "diverged"
+    return _MethodRun(row, pl, ro)

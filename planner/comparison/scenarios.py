@@ -1,0 +1,238 @@
+"""Comparison scenarios: one robot, task and fault case, the methods to run, the claims.
+
+A *scenario* is a TOML file (the named ones ship in the package's ``scenarios`` folder;
+``uvms-plan compare NAME --show-scenario`` prints one to copy and edit)::
+
+    name = "square-unified"
+    description = "..."
+    robot = "paper-uvms"                 # preset name or robot file path
+    thrusters = "healey"                 # healey | first-order | ideal
+    noise = "paper"                      # or a table: position = [mean, std], ...
+    model_error = 0.1
+    seed = 0
+    faults = [{actuator = "T1", time = 6.0}, {actuator = "T5", time = 6.0}]
+    [task]                               # as planner.load_task's spec dict
+    name = "square"
+    params = {ramp = true}
+    [actuator_limits]                    # optional overrides, name = [min, max]
+    T1 = [-400.0, 400.0]
+    [simulation]                         # optional: dt, control_dt, duration
+    dt = 0.002
+    [[methods]]
+    method = "pseudoinverse"
+    [[methods]]
+    method = "udmp-closed-form"
+    label = "udmp (case I)"
+    options = {case = 1}
+    [[claims]]                           # the paper's qualitative claims, checked in the run
+    text = "UDMP uses less electrical energy than the pseudoinverse"
+    metric = "energy"                    # a rollout metric, or "plan.<metric>"
+    method = "udmp-closed-form"          # a method label
+    less_than = "pseudoinverse"          # another label ... or: at_most = <number>
+
+Unknown keys are errors (the message lists the allowed ones).
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import tomllib
+
+from models.errors import InvalidRequestError, UnknownNameError
+from models.robot import Robot, load_robot
+
+__all__ = ["Scenario", "list_scenarios", "load_scenario"]
+
+_SCENARIO_KEYS = {
+    "name",
+    "description",
+    "robot",
+    "task",
+    "faults",
+    "actuator_limits",
+    "noise",
+    "model_error",
+    "seed",
+    "thrusters",
+    "simulation",
+    "methods",
+    "claims",
+    "reference",
+}
+_SIM_KEYS = {"dt", "control_dt", "duration", "allocation_backend", "gains"}
+_METHOD_KEYS = {"method", "label", "options"}
+_CLAIM_KEYS = {"text", "metric", "method", "less_than", "at_most", "at_least"}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A parsed scenario file (see the module docstring for the format)."""
+
+    name: str
+    description: str
+    robot: str
+    task: Any
+    methods: tuple[dict, ...]
+    faults: tuple = ()
+    actuator_limits: dict | None = None
+    noise: Any = None
+    model_error: float = 0.0
+    seed: int = 0
+    thrusters: str = "healey"
+    simulation: dict = field(default_factory=dict)
+    claims: tuple[dict, ...] = ()
+    reference: str = ""
+    source: str = ""
+
+    def load_robot(self) -> Robot:
+        """The robot with the scenario's actuator-limit overrides."""
+        robot = load_robot(self.robot)
+        if self.actuator_limits:
+            robot = robot.with_actuator_limits(self.actuator_limits)
+        return robot
+
+
+def _scenario_dir() -> Path:
+    """The named scenarios' folder inside the installed package."""
+    return Path(str(importlib.resources.files("planner") / "scenarios"))
+
+
+def list_scenarios() -> dict[str, str]:
+    """Named scenarios -> one-line description."""
+    out = {}
+    for p in sorted(_scenario_dir().glob("*.toml")):
+        with open(p, "rb") as fh:
+            lines = tomllib.load(fh).get("description", "").strip().splitlines()
+        out[p.stem] = lines[0] if lines else ""
+    return out
+
+
+def _check_keys(d: Mapping, allowed: set, where: str) -> None:
+    unknown = sorted(set(d) - allowed)
+    if unknown:
+        raise InvalidRequestError(
+            f"{where}.{unknown[0]}: unknown key; allowed: {sorted(allowed)}",
+            field=f"{where}.{unknown[0]}",
+        )
+
+
+def load_scenario(name_or_path: str | os.PathLike | Mapping) -> Scenario:
+    """A scenario by name (see :func:`list_scenarios`), from a TOML path, or from a dict.
+
+    Raises
+    ------
+    UnknownNameError
+        Unknown name (the message lists the named scenarios).
+    InvalidRequestError
+        Unknown keys, missing ``robot``/``task``/``methods``, bad values.
+    """
+    if isinstance(name_or_path, Mapping):
+        data, source = dict(name_or_path), "<dict>"
+    else:
+        data, source = _read(os.fspath(name_or_path))
+    _check_keys(data, _SCENARIO_KEYS, "scenario")
+    for key in ("robot", "task", "methods"):
+        if key not in data:
+            raise InvalidRequestError(f"scenario.{key}: is required", field=f"scenario.{key}")
+    methods = _methods(data["methods"])
+    sim = dict(data.get("simulation", {}))
+    _check_keys(sim, _SIM_KEYS, "scenario.simulation")
+    claims = _claims(data.get("claims", []))
+    me = data.get("model_error", 0.0)
+    if not isinstance(me, int | float) or not 0 <= me <= 0.9:
+        raise InvalidRequestError(
+            f"scenario.model_error: must be in [0, 0.9], got {me!r}", field="scenario.model_error"
+        )
+    noise = data.get("noise")
+    if isinstance(noise, Mapping):
+        noise = {k: tuple(v) for k, v in noise.items()}
+    return Scenario(
+        name=str(data["name"]),
+        description=str(data.get("description", "")).strip(),
+        robot=str(data["robot"]),
+        task=data["task"],
+        methods=tuple(methods),
+        faults=tuple(
+            (f["actuator"], float(f["time"])) if isinstance(f, Mapping) else tuple(f)
+            for f in data.get("faults", [])
+        ),
+        actuator_limits=dict(data["actuator_limits"]) if data.get("actuator_limits") else None,
+        noise=noise,
+        model_error=float(me),
+        seed=int(data.get("seed", 0)),
+        thrusters=str(data.get("thrusters", "healey")),
+        simulation=sim,
+        claims=tuple(claims),
+        reference=str(data.get("reference", "")),
+        source=source,
+    )
+
+
+def _read(s: str) -> tuple[dict, str]:
+    """The TOML table of a scenario name or path, and the file it came from."""
+    path = Path(s)
+    if not (path.suffix == ".toml" or path.exists()):
+        path = _scenario_dir() / f"{s}.toml"
+        if not path.exists():
+            raise UnknownNameError(
+                f"scenario: unknown scenario {s!r}; available: {sorted(list_scenarios())} "
+                "or a path to a .toml file",
+                field="scenario",
+            )
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise InvalidRequestError(f"scenario: no file {s!r}", field="scenario") from None
+    except tomllib.TOMLDecodeError as e:
+        raise InvalidRequestError(f"scenario: {s}: invalid TOML: {e}", field="scenario") from e
+    data.setdefault("name", path.stem)
+    return data, str(path)
+
+
+def _methods(tables: Any) -> list[dict]:
+    """``[[methods]]`` as ``{"method", "label", "options"}`` dicts with unique labels."""
+    methods = []
+    for i, m in enumerate(tables):
+        if not isinstance(m, Mapping) or "method" not in m:
+            raise InvalidRequestError(
+                f"scenario.methods[{i}]: must be a table with 'method'",
+                field=f"scenario.methods[{i}]",
+            )
+        _check_keys(m, _METHOD_KEYS, f"scenario.methods[{i}]")
+        methods.append(
+            {
+                "method": m["method"],
+                "label": m.get("label", m["method"]),
+                "options": dict(m.get("options", {})),
+            }
+        )
+    labels = [m["label"] for m in methods]
+    if len(set(labels)) != len(labels):
+        raise InvalidRequestError(
+            f"scenario.methods: labels must be unique, got {labels}", field="scenario.methods"
+        )
+    return methods
+
+
+def _claims(tables: Any) -> list[dict]:
+    """``[[claims]]``, each with text, metric, method and one comparison."""
+    claims = []
+    for i, c in enumerate(tables):
+        _check_keys(c, _CLAIM_KEYS, f"scenario.claims[{i}]")
+        if not {"text", "metric", "method"} <= set(c) or not (
+            {"less_than", "at_most", "at_least"} & set(c)
+        ):
+            raise InvalidRequestError(
+                f"scenario.claims[{i}]: needs text, metric, method and one of less_than, "
+                "at_most, at_least",
+                field=f"scenario.claims[{i}]",
+            )
+        claims.append(dict(c))
+    return claims
