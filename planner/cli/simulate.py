@@ -7,8 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+import models
 from models.errors import InvalidRequestError, UVMSPlannerError
-from models.robot import load_robot
 from planner.comparison.report import jsonable
 from planner.plan_result import Plan
 from planner.simulation import CONTROLLERS, THRUSTER_MODELS, simulate
@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     """Print the rollout's settings and metrics as JSON; 0 ok, 2 bad input."""
     try:
         plan = Plan.load(args.plan)
-        robot = load_robot(args.robot or plan.robot_name)
+        robot = models.load_robot(args.robot or plan.robot_name)
         noise = args.noise
         if noise and noise != "paper":
             try:
