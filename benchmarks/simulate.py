@@ -20,8 +20,8 @@ import statistics
 import time
 
 import planner
-from planner.compare import load_scenario
-from planner.simulate import ClosedLoop
+from planner.comparison import load_scenario
+from planner.simulation import ClosedLoop
 
 
 def main() -> None:

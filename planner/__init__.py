@@ -7,11 +7,11 @@
 """
 
 from planner.api import plan, plan_request
-from planner.compare import Scenario, list_scenarios, load_scenario, run_comparison
+from planner.comparison import Scenario, list_scenarios, load_scenario, run_comparison
 from planner.methods import METHODS, get_method, method_names
 from planner.metrics import plan_metrics
 from planner.plan_result import Plan
-from planner.simulate import ClosedLoop, Rollout, simulate
+from planner.simulation import ClosedLoop, Rollout, simulate
 from planner.tasks import (
     FourierSeries,
     Task,
