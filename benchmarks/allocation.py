@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from problems.allocation import AllocationQP, available_backends
-from problems.allocation_closed_form import weighted_pseudoinverse
+from problems.allocation.closed_form import weighted_pseudoinverse
 
 DT = 0.02  # [s]
 FAULT_TIME = 6.0  # [s]

@@ -43,7 +43,7 @@ from models.dynamics import Dynamics
 from models.errors import InvalidRequestError
 from models.modal import modal_analysis
 from models.robot import Robot
-from problems.allocation_closed_form import weighted_pseudoinverse
+from problems.allocation.closed_form import weighted_pseudoinverse
 
 __all__ = ["ClosedFormOptions", "JointTrajectory", "resolve_closed_form"]
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from models.dynamics import Dynamics
 from models.robot import Robot
-from problems.allocation_closed_form import (
+from problems.allocation.closed_form import (
     allocate_closed_form,
     saturation_gradient,
     saturation_weights,

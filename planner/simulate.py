@@ -482,7 +482,7 @@ class ClosedLoop:
         the plan's grid, ``q'''_d`` by central differences (``numpy.gradient``) of ``q''_d``
         on the plan's grid, all interpolated linearly; ``q'''_d = 0`` after the plan ends.
         """
-        from problems.allocation_closed_form import (
+        from problems.allocation.closed_form import (
             saturation_gradient,
             saturation_weights,
             weighted_pseudoinverse,

@@ -4,10 +4,8 @@ from problems.allocation import (
     AllocationQP,
     AllocationResult,
     AllocationTrajectory,
-    available_backends,
-)
-from problems.allocation_closed_form import (
     allocate_closed_form,
+    available_backends,
     saturation_gradient,
     saturation_potential,
     saturation_weights,

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models.errors import InvalidRequestError
-from problems.allocation_closed_form import allocate_closed_form
+from problems.allocation.closed_form import allocate_closed_form
 
 __all__ = ["check_reference"]
 

@@ -10,7 +10,7 @@ import pytest
 
 from models.errors import InvalidRequestError, SolverError, UnknownNameError
 from problems.allocation import AllocationQP, AllocationResult, available_backends
-from problems.allocation_closed_form import (
+from problems.allocation.closed_form import (
     allocate_closed_form,
     saturation_gradient,
     saturation_potential,

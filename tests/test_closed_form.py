@@ -7,7 +7,7 @@ import pytest
 
 import planner
 from models.errors import InvalidRequestError, PlanFileError, UnknownNameError
-from problems.allocation_closed_form import allocate_closed_form, weighted_pseudoinverse
+from problems.allocation.closed_form import allocate_closed_form, weighted_pseudoinverse
 
 FAULTS = [(0, 6.0), (4, 6.0)]  # T1 and T5 (same bracket) fail at 6 s, paper section 7.3
 

@@ -197,7 +197,7 @@ def test_saturation_tracks_feasible_plan_ideal_thrusters(paper_robot, line_plan)
 
 
 def test_saturation_stays_inside_limits_on_demanding_plan(paper_robot, demanding_line_plan):
-    from problems.allocation_closed_form import allocate_closed_form
+    from problems.allocation.closed_form import allocate_closed_form
 
     assert demanding_line_plan.metrics["thrust_peak_ratio_max"] > 1.5
     lim = np.asarray(paper_robot.actuator_limits)

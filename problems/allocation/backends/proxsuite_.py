@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from models.errors import SolverError
 
-from ._base import INFINITY, Backend, QPData, RawSolution
+from .base import INFINITY, Backend, QPData, RawSolution
 
 try:
     import proxsuite

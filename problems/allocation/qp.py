@@ -33,50 +33,31 @@ Symbols: ``E`` = ``allocation_matrix`` (m, p), ``F`` actuator forces (p,) [N or 
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import time
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models._arrays import freeze as _readonly
-from models.errors import InvalidRequestError, SolverError, UnknownNameError
-from problems.allocation_closed_form import weighted_pseudoinverse
-
-from ._base import Backend, QPData, RawSolution
+from models.errors import InvalidRequestError, UnknownNameError
+from problems.allocation.backends import (
+    Backend,
+    QPData,
+    RawSolution,
+    backend_class,
+)
+from problems.allocation.closed_form import weighted_pseudoinverse
 
 __all__ = [
     "AllocationQP",
     "AllocationResult",
     "AllocationTrajectory",
-    "available_backends",
 ]
 
-#: name -> (module, class, pip package or "" if none is needed)
-_BACKENDS = MappingProxyType(
-    {
-        "osqp": ("problems.allocation._osqp", "OSQPBackend", "osqp"),
-        "daqp": ("problems.allocation._daqp", "DAQPBackend", "daqp"),
-        "quadprog": ("problems.allocation._quadprog", "QuadprogBackend", "quadprog"),
-        "proxsuite": ("problems.allocation._proxsuite", "ProxsuiteBackend", "proxsuite"),
-        "closed-form": ("problems.allocation._closed_form", "ClosedFormBackend", ""),
-    }
-)
 _MODES = ("slack", "scale")
 _MASK_CACHE_SIZE = 256
-
-
-def available_backends() -> tuple[str, ...]:
-    """Names of the backends whose package is installed (``"closed-form"`` always is)."""
-    return tuple(
-        name
-        for name, (_mod, _cls, pkg) in _BACKENDS.items()
-        if not pkg or importlib.util.find_spec(pkg) is not None
-    )
 
 
 @dataclass(frozen=True)
@@ -268,13 +249,7 @@ class AllocationQP:
                 f"weights must be {p} positive finite numbers, got {weights!r}", field="weights"
             )
         self._w = _readonly(w)
-        if backend not in _BACKENDS:
-            raise UnknownNameError(
-                f"unknown allocation backend {backend!r}; available: {list(_BACKENDS)}"
-                f" (installed: {list(available_backends())})",
-                field="backend",
-            )
-        backend_cls = self._backend_class(backend)
+        backend_cls = backend_class(backend)
         if slack_weight is None:
             slack_weight = backend_cls.default_slack_weight
         for name, val in (("slack_weight", slack_weight), ("eps", eps), ("scale_gain", scale_gain)):
@@ -373,16 +348,6 @@ class AllocationQP:
         return self._slack_weight
 
     # ------------------------------------------------------------------ helpers
-    @staticmethod
-    def _backend_class(name: str) -> type[Backend]:
-        mod_name, cls_name, pkg = _BACKENDS[name]
-        if pkg and importlib.util.find_spec(pkg) is None:
-            raise SolverError(
-                f"allocation backend {name!r} needs the {pkg} package: pip install {pkg}",
-                field="backend",
-            )
-        return getattr(importlib.import_module(mod_name), cls_name)
-
     @staticmethod
     def _check_limits(limits: ArrayLike, p: int) -> tuple[NDArray, NDArray]:
         lim = np.array(limits, dtype=np.float64)
@@ -491,7 +456,7 @@ class AllocationQP:
         self, tau: NDArray, lo: NDArray, hi: NDArray, gain: float, a_max: float
     ) -> RawSolution:
         if self._fallback is None:
-            self._fallback = self._backend_class("closed-form")(self._data)
+            self._fallback = backend_class("closed-form")(self._data)
         return self._fallback.solve(tau, lo, hi, gain, a_max)
 
     # ------------------------------------------------------------------ solving

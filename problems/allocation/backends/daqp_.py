@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from models.errors import SolverError
 
-from ._base import Backend, QPData, RawSolution
+from .base import Backend, QPData, RawSolution
 
 try:
     import daqp

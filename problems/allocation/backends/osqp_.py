@@ -49,9 +49,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from models.errors import SolverError
-from problems.allocation_closed_form import weighted_pseudoinverse
+from problems.allocation.closed_form import weighted_pseudoinverse
 
-from ._base import Backend, QPData, RawSolution
+from .base import Backend, QPData, RawSolution
 
 try:
     import osqp

@@ -16,9 +16,9 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from problems.allocation_closed_form import weighted_pseudoinverse
+from problems.allocation.closed_form import weighted_pseudoinverse
 
-from ._base import FIXED_TOL, Backend, QPData, RawSolution
+from .base import FIXED_TOL, Backend, QPData, RawSolution
 
 _CACHE_SIZE = 256
 

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from models.errors import SolverError
 
-from ._base import FIXED_TOL, Backend, QPData, RawSolution
+from .base import FIXED_TOL, Backend, QPData, RawSolution
 
 try:
     import quadprog
