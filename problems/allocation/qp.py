@@ -34,8 +34,7 @@ Symbols: ``E`` = ``allocation_matrix`` (m, p), ``F`` actuator forces (p,) [N or 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -48,118 +47,40 @@ from problems.allocation.backends import (
     RawSolution,
     backend_class,
 )
+from problems.allocation.bounds import effective_bounds
+from problems.allocation.checks import (
+    check_allocation_matrix,
+    check_dt,
+    check_limits,
+    check_mask,
+    check_masks,
+    check_positive,
+    check_rate_limits,
+    check_vector,
+    check_weights,
+)
 from problems.allocation.closed_form import weighted_pseudoinverse
+from problems.allocation.result import AllocationResult, AllocationTrajectory, trajectory_stats
 
-__all__ = [
-    "AllocationQP",
-    "AllocationResult",
-    "AllocationTrajectory",
-]
+__all__ = ["AllocationQP", "AllocationResult", "AllocationTrajectory"]
 
 _MODES = ("slack", "scale")
 _MASK_CACHE_SIZE = 256
 
 
-@dataclass(frozen=True)
-class AllocationResult:
-    """One allocation step.
-
-    Attributes
-    ----------
-    F
-        (p,) actuator forces [N or N m], always inside the effective bounds (failed
-        actuators exactly 0).
-    tau_achieved
-        (m,) ``E F``.
-    unmet
-        (m,) ``tau - E F``: the part of the demand not produced (the slack).
-    status
-        ``"optimal"``, ``"optimal_inaccurate"``, ``"max_iter"``, ``"clipped"``
-        (closed form with clipping: equality possibly broken) or ``"failed"`` (the
-        solver gave no usable point; ``F`` is the clipped closed form).
-    iterations
-        Solver iterations (0 for the closed form).
-    solve_time
-        Wall time of the whole ``solve`` call [s].
-    active_bounds
-        Indices of healthy actuators at a bound (limit or rate window).
-    saturated
-        True if a healthy actuator is at one of its actuator limits ``F_min``/``F_max``.
-    clipped
-        Largest correction [N or N m] applied to bring the solver's point inside the
-        bounds (solver tolerance; 0 when none was needed).
-    scale
-        ``alpha``: the fraction of ``tau`` aimed at (1 in slack mode).
-    backend
-        Name of the backend that produced it.
-    message
-        The solver's own status text.
-    """
+class _Step(NamedTuple):
+    """One allocated step, before it is frozen into a result."""
 
     F: NDArray[np.float64]
     tau_achieved: NDArray[np.float64]
     unmet: NDArray[np.float64]
     status: str
     iterations: int
-    solve_time: float
-    active_bounds: NDArray[np.intp]
+    active: NDArray[np.bool_]
     saturated: bool
     clipped: float
     scale: float
-    backend: str
-    message: str = ""
-
-    def is_optimal(self) -> bool:
-        """True if the solver reported an optimal point (to its tolerance)."""
-        return self.status == "optimal"
-
-    @property
-    def unmet_norm(self) -> float:
-        """Euclidean norm of ``unmet`` [mixed N / N m]."""
-        return float(np.linalg.norm(self.unmet))
-
-
-@dataclass(frozen=True)
-class AllocationTrajectory:
-    """Allocation over a sequence of steps (:meth:`AllocationQP.solve_trajectory`).
-
-    Attributes
-    ----------
-    F
-        (N, p) actuator forces.
-    unmet
-        (N, m) ``tau - E F`` per step.
-    tau_achieved
-        (N, m) ``E F``.
-    status
-        (N,) status strings (see :class:`AllocationResult`).
-    iterations
-        (N,) solver iterations.
-    solve_time
-        (N,) wall time per step [s].
-    scale
-        (N,) ``alpha`` per step.
-    clipped
-        (N,) clipping magnitude per step.
-    saturated
-        (N,) whether a healthy actuator was at a limit.
-    """
-
-    F: NDArray[np.float64]
-    unmet: NDArray[np.float64]
-    tau_achieved: NDArray[np.float64]
-    status: tuple[str, ...]
-    iterations: NDArray[np.int64]
-    solve_time: NDArray[np.float64]
-    scale: NDArray[np.float64]
-    clipped: NDArray[np.float64]
-    saturated: NDArray[np.bool_]
-    backend: str = ""
-    stats: dict[str, Any] = field(default_factory=dict)
-
-    def all_optimal(self) -> bool:
-        """True if every step was solved to optimality."""
-        return all(s == "optimal" for s in self.status)
+    message: str
 
 
 class AllocationQP:
@@ -232,46 +153,27 @@ class AllocationQP:
         scale_gain: float = 10.0,
         backend_options: dict[str, Any] | None = None,
     ) -> None:
-        E = np.array(allocation_matrix, dtype=np.float64)
-        if E.ndim != 2 or E.size == 0 or not np.all(np.isfinite(E)):
-            raise InvalidRequestError(
-                f"allocation_matrix must be a finite non-empty (m, p) array, got shape {E.shape}",
-                field="allocation_matrix",
-            )
+        E = check_allocation_matrix(allocation_matrix)
         p = E.shape[1]
         self._E = _readonly(E)
-        lo, hi = self._check_limits(limits, p)
+        lo, hi = check_limits(limits, p)
         self._lo0, self._hi0 = _readonly(lo), _readonly(hi)
-
-        w = np.ones(p) if weights is None else np.array(weights, dtype=np.float64)
-        if w.shape != (p,) or not np.all(np.isfinite(w)) or np.any(w <= 0.0):
-            raise InvalidRequestError(
-                f"weights must be {p} positive finite numbers, got {weights!r}", field="weights"
-            )
+        w = check_weights(weights, p)
         self._w = _readonly(w)
         backend_cls = backend_class(backend)
         if slack_weight is None:
             slack_weight = backend_cls.default_slack_weight
         for name, val in (("slack_weight", slack_weight), ("eps", eps), ("scale_gain", scale_gain)):
-            if not (np.isfinite(val) and val > 0.0):
-                raise InvalidRequestError(f"{name} must be > 0, got {val!r}", field=name)
+            check_positive(name, val)
         if int(max_iter) < 1:
             raise InvalidRequestError(f"max_iter must be >= 1, got {max_iter!r}", field="max_iter")
         if mode not in _MODES:
             raise UnknownNameError(
                 f"unknown allocation mode {mode!r}; available: {list(_MODES)}", field="mode"
             )
-        if rate_limits is None:
-            self._rate = None
-        else:
-            r = np.broadcast_to(np.asarray(rate_limits, dtype=np.float64), (p,)).copy()
-            if np.any(np.isnan(r)) or np.any(r <= 0.0):
-                raise InvalidRequestError(
-                    f"rate_limits must be > 0 (inf for none), got {rate_limits!r}",
-                    field="rate_limits",
-                )
-            self._rate = _readonly(r)
-        self._dt = self._check_dt(dt)
+        rate = check_rate_limits(rate_limits, p)
+        self._rate = None if rate is None else _readonly(rate)
+        self._dt = check_dt(dt)
         if backend_options is not None and not isinstance(backend_options, dict):
             raise InvalidRequestError("backend_options must be a dict", field="backend_options")
 
@@ -348,38 +250,6 @@ class AllocationQP:
         return self._slack_weight
 
     # ------------------------------------------------------------------ helpers
-    @staticmethod
-    def _check_limits(limits: ArrayLike, p: int) -> tuple[NDArray, NDArray]:
-        lim = np.array(limits, dtype=np.float64)
-        if lim.shape != (p, 2) or np.any(np.isnan(lim)):
-            raise InvalidRequestError(
-                f"limits must be a ({p}, 2) array of [min, max], got shape {lim.shape}",
-                field="limits",
-            )
-        bad = np.flatnonzero(lim[:, 0] > lim[:, 1])
-        if bad.size:
-            i = int(bad[0])
-            raise InvalidRequestError(
-                f"limits[{i}]: min {lim[i, 0]} > max {lim[i, 1]}", field=f"limits[{i}]"
-            )
-        return lim[:, 0].copy(), lim[:, 1].copy()
-
-    @staticmethod
-    def _check_dt(dt: float | None) -> float | None:
-        if dt is None:
-            return None
-        if not (np.isfinite(dt) and dt > 0.0):
-            raise InvalidRequestError(f"dt must be > 0 s, got {dt!r}", field="dt")
-        return float(dt)
-
-    def _check_vector(self, v: ArrayLike, n: int, name: str) -> NDArray[np.float64]:
-        a = np.asarray(v, dtype=np.float64)
-        if a.shape != (n,) or not np.isfinite(a).all():
-            raise InvalidRequestError(
-                f"{name} must be {n} finite numbers, got shape {a.shape}", field=name
-            )
-        return a
-
     def _healthy(self, mask: ArrayLike | None) -> NDArray[np.bool_]:
         if mask is None:
             return self._all_healthy
@@ -388,12 +258,7 @@ class AllocationQP:
         healthy = self._mask_cache.get(key)
         if healthy is not None:
             return healthy
-        p = self.n_actuators
-        if mk.shape != (p,) or not ((mk == 0.0) | (mk == 1.0)).all():
-            raise InvalidRequestError(
-                f"mask must be a 0/1 vector of length {p} (1 = healthy), got {mask!r}",
-                field="mask",
-            )
+        check_mask(mk, mask, self.n_actuators)
         healthy = self._all_healthy if mk.all() else _readonly(mk == 1.0)
         if len(self._mask_cache) >= _MASK_CACHE_SIZE:
             self._mask_cache.clear()
@@ -412,31 +277,20 @@ class AllocationQP:
         if limits is None:
             lo0, hi0, tol = self._lo0, self._hi0, self._tol0
         else:
-            lo0, hi0 = self._check_limits(limits, self.n_actuators)
+            lo0, hi0 = check_limits(limits, self.n_actuators)
             tol = 10.0 * self._eps * np.maximum(1.0, hi0 - lo0)
         rated = self._rate is not None and F_prev is not None
         if rated:
-            step = self._dt if dt is None else self._check_dt(dt)
+            step = self._dt if dt is None else check_dt(dt)
             if step is None:
                 raise InvalidRequestError(
                     "rate limits need dt: pass solve(dt=...) or AllocationQP(dt=...)", field="dt"
                 )
-            Fp = self._check_vector(F_prev, self.n_actuators, "F_prev")
-            d = self._rate * step
-            lo = np.maximum(lo0, Fp - d)
-            hi = np.minimum(hi0, Fp + d)
-            # Rate window entirely outside the limits: the limit nearest to it wins.
-            empty = lo > hi
-            if empty.any():
-                at = np.where(Fp + d < lo0, lo0, hi0)
-                lo = np.where(empty, at, lo)
-                hi = np.where(empty, at, hi)
+            window = (check_vector(F_prev, self.n_actuators, "F_prev"), self._rate * step)
         else:
-            lo, hi = lo0.copy(), hi0.copy()
-        if healthy is not self._all_healthy:
-            failed = ~healthy
-            lo[failed] = 0.0
-            hi[failed] = 0.0
+            window = None
+        failed = None if healthy is self._all_healthy else ~healthy
+        lo, hi = effective_bounds(lo0, hi0, window, failed)
         return lo, hi, lo0, hi0, tol, rated
 
     def _projector(self, healthy: NDArray[np.bool_]) -> tuple[NDArray, NDArray]:
@@ -459,6 +313,21 @@ class AllocationQP:
             self._fallback = backend_class("closed-form")(self._data)
         return self._fallback.solve(tau, lo, hi, gain, a_max)
 
+    def _scale_target(
+        self, tau: NDArray[np.float64], healthy: NDArray[np.bool_]
+    ) -> tuple[NDArray[np.float64], float, float]:
+        """Scale mode: the unit direction ``u`` of ``P tau``, the gain ``c`` on ``a`` and
+        ``a_max = |P tau|`` (see the module docstring)."""
+        Pm, X = self._projector(healthy)
+        tau_r = Pm @ tau
+        a_max = float(np.sqrt(tau_r @ tau_r))
+        if a_max <= 0.0:
+            return np.zeros_like(tau), 0.0, a_max
+        F0 = X @ tau_r
+        gain = self._scale_gain * float(F0 @ (self._w * F0)) / a_max
+        gain += 1e-3 * self._w_min * a_max
+        return tau_r / a_max, gain, a_max
+
     # ------------------------------------------------------------------ solving
     def _step(
         self,
@@ -467,19 +336,10 @@ class AllocationQP:
         F_prev: ArrayLike | None,
         dt: float | None,
         limits: ArrayLike | None,
-    ) -> tuple:
+    ) -> _Step:
         lo, hi, lo0, hi0, tol, rated = self._bounds(healthy, F_prev, dt, limits)
         if self._mode == "scale":
-            Pm, X = self._projector(healthy)
-            tau_r = Pm @ tau
-            a_max = float(np.sqrt(tau_r @ tau_r))
-            if a_max > 0.0:
-                tau_in = tau_r / a_max
-                F0 = X @ tau_r
-                gain = self._scale_gain * float(F0 @ (self._w * F0)) / a_max
-                gain += 1e-3 * self._w_min * a_max
-            else:
-                tau_in, gain = np.zeros_like(tau), 0.0
+            tau_in, gain, a_max = self._scale_target(tau, healthy)
         else:
             tau_in, gain, a_max = tau, 0.0, 0.0
         raw = self._backend.solve(tau_in, lo, hi, gain, a_max)
@@ -504,7 +364,9 @@ class AllocationQP:
             alpha = min(max(raw.a / a_max, 0.0), 1.0) if a_max > 0.0 else 1.0
         else:
             alpha = 1.0
-        return F, tau_ach, unmet, status, raw.iterations, active, saturated, clipped, alpha, message
+        return _Step(
+            F, tau_ach, unmet, status, raw.iterations, active, saturated, clipped, alpha, message
+        )
 
     def solve(
         self,
@@ -536,24 +398,21 @@ class AllocationQP:
             Never outside the bounds; ``E F + unmet = tau`` exactly.
         """
         t0 = time.perf_counter()
-        tau = self._check_vector(tau, self.n_generalised, "tau")
-        healthy = self._healthy(mask)
-        F, tau_ach, unmet, status, it, active, sat, clipped, alpha, msg = self._step(
-            tau, healthy, F_prev, dt, limits
-        )
+        tau = check_vector(tau, self.n_generalised, "tau")
+        step = self._step(tau, self._healthy(mask), F_prev, dt, limits)
         return AllocationResult(
-            F=_readonly(F),
-            tau_achieved=_readonly(tau_ach),
-            unmet=_readonly(unmet),
-            status=status,
-            iterations=int(it),
+            F=_readonly(step.F),
+            tau_achieved=_readonly(step.tau_achieved),
+            unmet=_readonly(step.unmet),
+            status=step.status,
+            iterations=int(step.iterations),
             solve_time=time.perf_counter() - t0,
-            active_bounds=_readonly(active.nonzero()[0]),
-            saturated=sat,
-            clipped=clipped,
-            scale=alpha,
+            active_bounds=_readonly(step.active.nonzero()[0]),
+            saturated=step.saturated,
+            clipped=step.clipped,
+            scale=step.scale,
             backend=self._backend_name,
-            message=msg,
+            message=step.message,
         )
 
     def solve_trajectory(
@@ -593,20 +452,9 @@ class AllocationQP:
                 f"tau_seq must be a finite (N, {m}) array, got shape {T.shape}", field="tau_seq"
             )
         N = T.shape[0]
-        if masks is None:
-            H = None
-        else:
-            Mk = np.asarray(masks)
-            if Mk.shape == (p,):
-                Mk = np.broadcast_to(Mk, (N, p))
-            if Mk.shape != (N, p) or not ((Mk == 0) | (Mk == 1)).all():
-                raise InvalidRequestError(
-                    f"masks must be 0/1 of shape ({N}, {p}) or ({p},), got {Mk.shape}",
-                    field="masks",
-                )
-            H = Mk.astype(bool)
+        H = check_masks(masks, N, p)
         if limits is not None:
-            lo, hi = self._check_limits(limits, p)
+            lo, hi = check_limits(limits, p)
             limits = np.column_stack([lo, hi])
         F_out = np.empty((N, p))
         unmet = np.empty((N, m))
@@ -617,7 +465,7 @@ class AllocationQP:
         clip = np.empty(N)
         sat = np.empty(N, dtype=bool)
         status: list[str] = []
-        F_prev = None if F0 is None else self._check_vector(F0, p, "F0")
+        F_prev = None if F0 is None else check_vector(F0, p, "F0")
         last_key = None
         healthy = self._all_healthy
         for k in range(N):
@@ -627,25 +475,12 @@ class AllocationQP:
                 if key != last_key:
                     healthy = self._all_healthy if H[k].all() else H[k].copy()
                     last_key = key
-            F, ta, un, st, it, _act, sa, cl, al, _msg = self._step(
-                T[k], healthy, F_prev, dt, limits
-            )
+            st = self._step(T[k], healthy, F_prev, dt, limits)
             times[k] = time.perf_counter() - t0
-            F_out[k], ach[k], unmet[k] = F, ta, un
-            its[k], scale[k], clip[k], sat[k] = it, al, cl, sa
-            status.append(st)
-            F_prev = F
-        stats = {
-            "steps": N,
-            "median_us": float(np.median(times) * 1e6) if N else 0.0,
-            "max_us": float(np.max(times) * 1e6) if N else 0.0,
-            "total_s": float(np.sum(times)),
-            "optimal_steps": sum(s == "optimal" for s in status),
-            "failed_steps": sum(s == "failed" for s in status),
-            "max_unmet": float(np.max(np.abs(unmet))) if N else 0.0,
-            "max_clip": float(np.max(clip)) if N else 0.0,
-            "mean_iterations": float(np.mean(its)) if N else 0.0,
-        }
+            F_out[k], ach[k], unmet[k] = st.F, st.tau_achieved, st.unmet
+            its[k], scale[k], clip[k], sat[k] = st.iterations, st.scale, st.clipped, st.saturated
+            status.append(st.status)
+            F_prev = st.F
         return AllocationTrajectory(
             F=_readonly(F_out),
             unmet=_readonly(unmet),
@@ -657,7 +492,7 @@ class AllocationQP:
             clipped=_readonly(clip),
             saturated=_readonly(sat),
             backend=self._backend_name,
-            stats=stats,
+            stats=trajectory_stats(times, status, unmet, clip, its),
         )
 
     def reset(self) -> None:
