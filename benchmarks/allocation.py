@@ -10,7 +10,9 @@ through ``solve_trajectory``, mean iterations, the largest bound violation of th
 returned ``F`` (must be 0), the largest clipping of the solver's point (its
 tolerance), the largest force difference from daqp (an exact active-set solution) and
 the largest ``|unmet|`` (daqp is required: it is the reference). Also measured:
-OSQP without its active-set limit step, and both QPs in ``mode="scale"``. The closed
+OSQP without its active-set limit step, both QPs in ``mode="scale"``, and daqp through
+``qpsolvers.solve_problem`` (``"qpsolvers:daqp"``: what the stateless path costs; the
+``"quadprog"`` backend takes that path too). The closed
 form is timed twice: through the same ``AllocationQP`` interface, and as the bare
 precomputed matrix product plus clipping (the paper's method at its cheapest).
 
@@ -134,7 +136,10 @@ def main() -> None:
     E = vehicle_allocation_matrix()
     tau, masks = tau_sequence(args.steps)
 
-    configs: dict[str, tuple[str, dict]] = {name: (name, {}) for name in available_backends()}
+    direct = [name for name in available_backends() if not name.startswith("qpsolvers:")]
+    configs: dict[str, tuple[str, dict]] = {name: (name, {}) for name in direct}
+    # the same solver as "daqp", through qpsolvers.solve_problem (rebuilt every step)
+    configs["qpsolvers:daqp"] = ("qpsolvers:daqp", {})
     configs["osqp-no-refine"] = ("osqp", {"backend_options": {"refine": False}})
     configs["osqp-scale"] = ("osqp", {"mode": "scale"})
     configs["daqp-scale"] = ("daqp", {"mode": "scale"})

@@ -30,6 +30,9 @@ TOL = {
 
 SLACK_BACKENDS = [b for b in ("osqp", "daqp", "quadprog", "proxsuite") if b in available_backends()]
 ALL_BACKENDS = [*SLACK_BACKENDS, "closed-form"]
+# through qpsolvers.solve_problem: the exact (active-set) solvers, and every one installed
+QPSOLVERS_EXACT = [b for b in ("qpsolvers:quadprog", "qpsolvers:daqp") if b in available_backends()]
+QPSOLVERS_ALL = [b for b in available_backends() if b.startswith("qpsolvers:")]
 
 
 def make_vehicle(n_joints: int = 3) -> tuple[np.ndarray, np.ndarray]:
@@ -246,8 +249,12 @@ def test_qp_agrees_with_closed_form_when_no_bound_active(vehicle, backend):
         assert rel < TOL["qp_vs_closed_form_rel"], (backend, rel)
 
 
+# qpsolvers:osqp (ADMM, rebuilt every step) warns when it stops unsolved; the QP falls
+# back to the clipped closed form then, which is what this test checks
+@pytest.mark.filterwarnings("ignore:OSQP exited with status:UserWarning")
+@pytest.mark.filterwarnings("ignore:The default value of raise_error:PendingDeprecationWarning")
 @pytest.mark.parametrize("mode", ["slack", "scale"])
-@pytest.mark.parametrize("backend", ALL_BACKENDS)
+@pytest.mark.parametrize("backend", [*ALL_BACKENDS, *QPSOLVERS_ALL])
 def test_never_outside_a_bound_on_infeasible_demands(vehicle, backend, mode):
     E, limits = vehicle
     rng = np.random.default_rng(6)
@@ -318,7 +325,7 @@ def test_scale_mode_sheds_only_the_part_without_authority(vehicle):
 
 
 @pytest.mark.parametrize("mode", ["slack", "scale"])
-@pytest.mark.parametrize("backend", [b for b in SLACK_BACKENDS if b != "osqp"])
+@pytest.mark.parametrize("backend", [*(b for b in SLACK_BACKENDS if b != "osqp"), *QPSOLVERS_EXACT])
 def test_each_backend_agrees_with_osqp(vehicle, backend, mode):
     E, limits = vehicle
     rng = np.random.default_rng(7)
@@ -336,6 +343,47 @@ def test_each_backend_agrees_with_osqp(vehicle, backend, mode):
             mask[[0, 4]] = 0.0
         a, b = ref.solve(tau, mask=mask), qp.solve(tau, mask=mask)
         assert np.abs(a.F - b.F).max() < TOL["backend_vs_osqp"], (k, np.abs(a.F - b.F).max())
+
+
+@pytest.mark.parametrize("backend", QPSOLVERS_EXACT)
+def test_qpsolvers_backend_agrees_with_direct_and_closed_form_when_no_bound_active(
+    vehicle, backend
+):
+    """``qpsolvers:<name>`` = the closed form = every direct backend, no bound active."""
+    E, limits = vehicle
+    rng = np.random.default_rng(11)
+    w = rng.uniform(0.5, 2.0, size=11)
+    qp = AllocationQP(E, limits, weights=w, backend=backend)
+    direct = {b: AllocationQP(E, limits, weights=w, backend=b) for b in SLACK_BACKENDS}
+    mask = np.ones(11)
+    mask[[2, 7]] = 0.0
+    for k, tau in enumerate(small_taus(E, limits, 10, seed=12)):
+        mk = mask if k % 2 else None
+        F_cf, _ = allocate_closed_form(E, tau, mk, w)
+        r = qp.solve(tau, mask=mk)
+        assert r.is_optimal() and r.backend == backend
+        assert r.active_bounds.size == 0 and not r.saturated
+        scale = np.abs(F_cf).max()
+        assert np.abs(r.F - F_cf).max() / scale < TOL["qp_vs_closed_form_rel"], backend
+        for name, ref in direct.items():
+            F_ref = ref.solve(tau, mask=mk).F
+            # proxsuite sits at slack weight 1e4 by default: its own 1e-4 equality error
+            tol = 1e-3 if name == "proxsuite" else 2 * TOL["qp_vs_closed_form_rel"]
+            assert np.abs(r.F - F_ref).max() / scale < tol, (backend, name)
+
+
+def test_qpsolvers_backends_are_listed_and_unknown_ones_named(vehicle):
+    import qpsolvers
+
+    E, limits = vehicle
+    listed = available_backends()
+    for solver in qpsolvers.available_solvers:
+        assert f"qpsolvers:{solver}" in listed
+    with pytest.raises(UnknownNameError) as e:
+        AllocationQP(E, limits, backend="qpsolvers:no-such-solver")
+    assert e.value.field == "backend" and "no-such-solver" in e.value.message
+    for solver in qpsolvers.available_solvers:
+        assert f"qpsolvers:{solver}" in e.value.message
 
 
 def test_closed_form_backend_flags_clipping(vehicle):

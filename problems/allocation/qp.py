@@ -105,12 +105,13 @@ class AllocationQP:
         ``"slack"`` (least-squares unmet part) or ``"scale"`` (scale ``tau`` down,
         direction kept, when it is out of reach).
     backend
-        ``"osqp"`` (default), ``"daqp"``, ``"quadprog"``, ``"proxsuite"`` or
+        ``"osqp"`` (default), ``"daqp"``, ``"quadprog"``, ``"proxsuite"``,
         ``"closed-form"`` (weighted pseudoinverse then clipping; may break the
-        equality). See :func:`available_backends`.
+        equality), or ``"qpsolvers:<name>"`` for any solver that qpsolvers lists
+        (rebuilt every step, no warm start). See :func:`available_backends`.
     eps
         Solver tolerance (OSQP ``eps_abs = eps_rel``; daqp ``primal_tol``; proxsuite
-        ``eps_abs``).
+        ``eps_abs``; through qpsolvers, for the solvers whose settings are known).
     rate_limits
         Scalar or (p,) maximum ``|dF/dt|`` [N/s or N m/s]; ``None`` for none.
     dt

@@ -1,8 +1,11 @@
 """Allocation backends: one file per solver, one interface, and the name -> class registry.
 
 Every backend implements :class:`~problems.allocation.backends.base.Backend` (the QP it
-solves is written out there). The solver packages are optional and imported only when a
-backend is chosen, so ``import problems`` never pays for them.
+solves is written out there). Warm-started solvers keep their own solver object between
+steps (``osqp_.py``, ``daqp_.py``, ``proxsuite_.py``); stateless ones go through
+qpsolvers (``qpsolvers_.py``: ``"quadprog"``, and ``"qpsolvers:<name>"`` for any solver
+qpsolvers lists). The solver packages are imported only when a backend is chosen, so
+``import problems`` never pays for them.
 """
 
 from __future__ import annotations
@@ -15,7 +18,17 @@ from models.errors import SolverError, UnknownNameError
 
 from .base import Backend, QPData, RawSolution
 
-__all__ = ["Backend", "QPData", "RawSolution", "available_backends", "backend_class"]
+__all__ = [
+    "QPSOLVERS_PREFIX",
+    "Backend",
+    "QPData",
+    "RawSolution",
+    "available_backends",
+    "backend_class",
+]
+
+#: ``backend="qpsolvers:<name>"`` reaches any solver of ``qpsolvers.available_solvers``
+QPSOLVERS_PREFIX = "qpsolvers:"
 
 #: name -> (module in this package, class, pip package or "" if none is needed)
 _BACKENDS = MappingProxyType(
@@ -30,12 +43,18 @@ _BACKENDS = MappingProxyType(
 
 
 def available_backends() -> tuple[str, ...]:
-    """Names of the backends whose package is installed (``"closed-form"`` always is)."""
-    return tuple(
+    """Names of the backends whose package is installed (``"closed-form"`` always is),
+    then ``"qpsolvers:<name>"`` for every solver in ``qpsolvers.available_solvers``."""
+    direct = tuple(
         name
         for name, (_mod, _cls, pkg) in _BACKENDS.items()
         if not pkg or importlib.util.find_spec(pkg) is not None
     )
+    if importlib.util.find_spec("qpsolvers") is None:
+        return direct
+    import qpsolvers  # here, not at the top: it imports every solver it finds (~0.25 s)
+
+    return direct + tuple(f"{QPSOLVERS_PREFIX}{s}" for s in qpsolvers.available_solvers)
 
 
 def backend_class(name: str) -> type[Backend]:
@@ -44,20 +63,31 @@ def backend_class(name: str) -> type[Backend]:
     Raises
     ------
     UnknownNameError
-        ``name`` is not a backend (the message lists the valid and the installed ones).
+        ``name`` is not a backend, nor ``"qpsolvers:<name>"`` of an installed solver (the
+        message lists the valid and the installed ones).
     SolverError
         The backend's package is not installed (the message says what to install).
     """
+    if name.startswith(QPSOLVERS_PREFIX):
+        _require("qpsolvers", name)
+        from .qpsolvers_ import QpsolversBackend
+
+        return QpsolversBackend.for_solver(name[len(QPSOLVERS_PREFIX) :])
     if name not in _BACKENDS:
         raise UnknownNameError(
-            f"unknown allocation backend {name!r}; available: {list(_BACKENDS)}"
-            f" (installed: {list(available_backends())})",
+            f"unknown allocation backend {name!r}; available: {list(_BACKENDS)} or "
+            f"'{QPSOLVERS_PREFIX}<solver>' (installed: {list(available_backends())})",
             field="backend",
         )
     mod_name, cls_name, pkg = _BACKENDS[name]
-    if pkg and importlib.util.find_spec(pkg) is None:
+    if pkg:
+        _require(pkg, name)
+    return getattr(importlib.import_module(f".{mod_name}", __name__), cls_name)
+
+
+def _require(package: str, backend: str) -> None:
+    if importlib.util.find_spec(package) is None:
         raise SolverError(
-            f"allocation backend {name!r} needs the {pkg} package: pip install {pkg}",
+            f"allocation backend {backend!r} needs the {package} package: pip install {package}",
             field="backend",
         )
-    return getattr(importlib.import_module(f".{mod_name}", __name__), cls_name)
