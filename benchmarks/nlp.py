@@ -68,7 +68,7 @@ def _rss_mb() -> float:
 def _problem(N: int, faults: str):
     import models
     from planner.tasks import load_task
-    from problems.trajectory_nlp import interval_masks
+    from problems.trajectory import interval_masks
 
     robot = models.load_robot("paper-uvms")
     dyn = models.Dynamics(robot)
@@ -107,8 +107,7 @@ def _summary(res, t0: tuple[float, float]) -> dict:
 # --------------------------------------------------------------------------- workers
 def worker_build(N: int, cache_dir: str, integrator: str) -> dict:
     import models
-    from problems.solver_cache import SolverCache
-    from problems.trajectory_nlp import TrajectoryNLP
+    from problems.trajectory import SolverCache, TrajectoryNLP
 
     robot = models.load_robot("paper-uvms")
     rss0 = _rss_mb()
@@ -127,8 +126,7 @@ def worker_build(N: int, cache_dir: str, integrator: str) -> dict:
 
 
 def worker_solve(N: int, faults: str, cache_dir: str, integrator: str) -> dict:
-    from problems.solver_cache import SolverCache
-    from problems.trajectory_nlp import TrajectoryNLP, interval_masks
+    from problems.trajectory import SolverCache, TrajectoryNLP, interval_masks
 
     robot, dyn, t, q0, ee_ref, masks = _problem(N, faults)
     rss0 = _rss_mb()
@@ -183,8 +181,8 @@ def worker_reference(N: int, faults: str, settings: str = "tuned") -> dict:
     import casadi as ca
 
     import models
-    from problems._nlp_guess import ik_guess
-    from problems.trajectory_nlp import NLPSettings, ipopt_options
+    from problems.trajectory import NLPSettings, ipopt_options
+    from problems.trajectory.guess import ik_guess
 
     robot, dyn, t, q0, ee_ref, masks = _problem(N, faults)
     fn = dyn.functions

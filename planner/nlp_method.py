@@ -53,7 +53,7 @@ def plan_nlp(
 ) -> Plan:
     """Solve the trajectory NLP for an anchored ``task`` and wrap the result as a Plan."""
     from planner import api
-    from problems.trajectory_nlp import TrajectoryNLP, interval_masks
+    from problems.trajectory import TrajectoryNLP, interval_masks
 
     opts = dict(options or {})
     n_default = min(100, len(t_task) - 1)

@@ -11,13 +11,14 @@ from problems.allocation import (
     saturation_weights,
     weighted_pseudoinverse,
 )
-from problems.solver_cache import SolverCache, default_cache
-from problems.trajectory_nlp import (
+from problems.trajectory import (
     NLPOptions,
     NLPResult,
     NLPSettings,
     NLPWeights,
+    SolverCache,
     TrajectoryNLP,
+    default_cache,
     interval_masks,
 )
 

@@ -1,4 +1,4 @@
-"""Tests of problems.TrajectoryNLP (multiple-shooting NLP) and problems.solver_cache.
+"""Tests of problems.TrajectoryNLP (multiple-shooting NLP) and its SolverCache.
 
 Sizes: N = 40 intervals on the ramped square (12.5 s, h = 0.3125 s), paper-uvms, the
 section 7.3 limits (the robot's), thrusters T1 and T5 (indices 0 and 4) failed at 6 s.
@@ -23,8 +23,7 @@ from models.errors import (
     PlanningTimeout,
     SolverError,
 )
-from problems.solver_cache import SolverCache
-from problems.trajectory_nlp import NLPResult, NLPSettings, TrajectoryNLP, interval_masks
+from problems.trajectory import NLPResult, NLPSettings, SolverCache, TrajectoryNLP, interval_masks
 
 N = 40
 FAULTS = [(0, 6.0), (4, 6.0)]
@@ -455,8 +454,7 @@ def test_fresh_cache_object_loads_compiled_code_from_disk_fast(paper_robot, nlp,
 def test_second_process_does_not_pay_the_build(paper_robot, nlp, nlp_cache):
     code = (
         "import json, time, models\n"
-        "from problems.solver_cache import SolverCache\n"
-        "from problems.trajectory_nlp import TrajectoryNLP\n"
+        "from problems.trajectory import SolverCache, TrajectoryNLP\n"
         "r = models.load_robot('paper-uvms')\n"
         "t0 = time.perf_counter()\n"
         f"nlp = TrajectoryNLP.build(r, {N}, cache=SolverCache({str(nlp_cache.directory)!r}))\n"
@@ -472,6 +470,22 @@ def test_second_process_does_not_pay_the_build(paper_robot, nlp, nlp_cache):
     info = json.loads(out.stdout.strip().splitlines()[-1])
     assert info["hit"] == "disk"
     assert info["time"] < TOL["cache_hit"]
+
+
+def test_cache_key_covers_every_source_of_the_compiled_functions():
+    """A change to any of these files alters the compiled stage functions, so it must
+    change the cache key (a stale entry would silently solve the old dynamics)."""
+    from problems.trajectory.build import code_sources
+
+    names = {m.__name__ for m in code_sources()}
+    assert {
+        "problems.trajectory.transcription",
+        "problems.trajectory.layout",
+        "problems.trajectory.compile",
+        "models.dynamics",
+    } <= names
+    # and the models modules the dynamics takes names from (robot data, spatial algebra)
+    assert any(n.startswith("models.") and n != "models.dynamics" for n in names)
 
 
 def test_cache_keys_and_atomic_publication(tmp_path, monkeypatch):

@@ -28,7 +28,7 @@ class Block:
     Attributes
     ----------
     value, jac, hess : casadi.Function (SX or external), signatures as in
-        :class:`problems._nlp_transcription.BlockFunctions`.
+        :class:`problems.trajectory.transcription.BlockFunctions`.
     idx : (n_local, K) int, global decision-variable index of every local input.
     row0 : (K,) int, first global constraint row of every instance.
     weight : (K,) float or None, the per-instance quadrature weight input ``c``.

@@ -12,7 +12,7 @@ built from a mapping):
   compiled functions and are made per setting).
 
 :class:`NLPWeights` holds the objective weights (dimensionless multipliers of the
-normalised terms documented in :mod:`problems._nlp_transcription`).
+normalised terms documented in :mod:`problems.trajectory.transcription`).
 """
 
 from __future__ import annotations

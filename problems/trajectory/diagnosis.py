@@ -20,7 +20,7 @@ import numpy as np
 
 from models.errors import InfeasibleProblemError
 from models.robot import Robot
-from problems._nlp_layout import NLPLayout
+from problems.trajectory.layout import NLPLayout
 
 __all__ = ["Violation", "check_authority", "describe", "violations"]
 

@@ -57,7 +57,7 @@ import casadi as ca
 import numpy as np
 
 from models.dynamics import Dynamics
-from problems._nlp_layout import NLPLayout
+from problems.trajectory.layout import NLPLayout
 
 __all__ = ["TERM_NAMES", "BlockFunctions", "Transcription", "scales", "transcribe"]
 
