@@ -4,22 +4,21 @@ from problems.allocation import (
     AllocationQP,
     AllocationResult,
     AllocationTrajectory,
-    available_backends,
-)
-from problems.allocation_closed_form import (
     allocate_closed_form,
+    available_backends,
     saturation_gradient,
     saturation_potential,
     saturation_weights,
     weighted_pseudoinverse,
 )
-from problems.solver_cache import SolverCache, default_cache
-from problems.trajectory_nlp import (
+from problems.trajectory import (
     NLPOptions,
     NLPResult,
     NLPSettings,
     NLPWeights,
+    SolverCache,
     TrajectoryNLP,
+    default_cache,
     interval_masks,
 )
 

@@ -1,13 +1,10 @@
 """``uvms-plan serve`` and ``uvms-plan request``: argument parsers and runners.
 
-The lead's ``planner/cli.py`` wires them in::
-
-    p = sub.add_parser("serve", help="run the Zenoh planning service")
-    service.add_serve_arguments(p); p.set_defaults(func=service.run_serve)
-    p = sub.add_parser("request", help="ask a running service for a plan")
-    service.add_request_arguments(p); p.set_defaults(func=service.run_request)
-
-Both runners return a process exit code (0 ok, 1 error reply, 2 bad arguments).
+They are subcommands of ``uvms-plan`` (:mod:`planner.cli`), registered through the
+``uvms_planner.commands`` entry points of this distribution (:data:`SERVE`,
+:data:`REQUEST`), so that the planner's command line never imports the service (nor
+Zenoh) itself. Both runners return a process exit code (0 ok, 1 error reply, 2 bad
+arguments). ``request`` takes the task, faults and options as ``uvms-plan plan`` does.
 """
 
 from __future__ import annotations
@@ -18,12 +15,19 @@ import logging
 import signal
 import sys
 import threading
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from models.errors import InvalidRequestError, UVMSPlannerError
+from planner.cli import Subcommand
+from planner.cli._args import (
+    add_fault_argument,
+    add_option_arguments,
+    add_task_arguments,
+    method_options,
+    parse_faults,
+    task_spec,
+)
 from planner.methods import method_names
 from service import wire
 from service.server import DEFAULT_PREFIX, PlannerServer
@@ -145,30 +149,6 @@ def serve_main(argv: list[str] | None = None) -> int:
 # --------------------------------------------------------------------------- request
 
 
-def _parse_fault(text: str) -> tuple[int | str, float]:
-    sep_char = "@" if "@" in text else ":"  # T1@6 (as in `uvms-plan plan`) or T1:6
-    actuator, sep, time_s = text.partition(sep_char)
-    if not sep:
-        raise argparse.ArgumentTypeError(
-            f"--fault {text!r}: expected ACTUATOR@TIME or ACTUATOR:TIME, e.g. T1@6.0"
-        )
-    try:
-        t = float(time_s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--fault {text!r}: TIME must be a number") from None
-    return (int(actuator) if actuator.isdigit() else actuator, t)
-
-
-def _parse_option(text: str) -> tuple[str, Any]:
-    key, sep, value = text.partition("=")
-    if not sep:
-        raise argparse.ArgumentTypeError(f"--option {text!r}: expected KEY=VALUE")
-    try:
-        return key, json.loads(value)
-    except json.JSONDecodeError:
-        return key, value
-
-
 def add_request_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add the ``request`` options to a parser."""
     parser.add_argument(
@@ -182,35 +162,10 @@ def add_request_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentP
     )
     parser.add_argument("--prefix", default=DEFAULT_PREFIX)
     parser.add_argument("--robot", default="paper-uvms")
-    parser.add_argument(
-        "--task", default="square", help="task name, or @FILE.json with a task object"
-    )
+    add_task_arguments(parser)
     parser.add_argument("--method", default="udmp-closed-form", choices=list(method_names()))
-    parser.add_argument(
-        "--fault",
-        action="append",
-        type=_parse_fault,
-        default=[],
-        metavar="ACTUATOR:TIME",
-        help="e.g. 0:6.0 or T1:6.0; repeatable",
-    )
-    parser.add_argument(
-        "--option",
-        action="append",
-        type=_parse_option,
-        default=[],
-        metavar="KEY=VALUE",
-        help="planner option (JSON value); repeatable",
-    )
-    parser.add_argument(
-        "--options", default=None, metavar="JSON", help="method options as one JSON object"
-    )
-    parser.add_argument(
-        "--task-params",
-        default=None,
-        metavar="JSON",
-        help="task parameters, e.g. '{\"ramp\": true}'",
-    )
+    add_fault_argument(parser)
+    add_option_arguments(parser)
     parser.add_argument("--allowed-planning-time", type=float, default=None, metavar="S")
     parser.add_argument("--timeout", type=float, default=60.0, metavar="S")
     parser.add_argument("--id", default=None)
@@ -222,15 +177,14 @@ def run_request(args: argparse.Namespace) -> int:
     """Ask the service for one plan; print a JSON summary; save it with ``--out``."""
     from service.client import PlannerClient
 
-    task: Any = args.task
     try:
-        if task.startswith("@"):
-            task = json.loads(Path(task[1:]).read_text(encoding="utf-8"))
-        elif args.task_params:
-            task = {"name": task, "params": json.loads(args.task_params)}
-        options = dict(args.option)
-        if args.options:
-            options.update(json.loads(args.options))
+        task = task_spec(args.task, args.task_params)
+        options = method_options(args.options, args.option)
+        faults = parse_faults(args.fault)
+    except (OSError, json.JSONDecodeError, UVMSPlannerError) as exc:
+        print(f"uvms-plan request: {exc}", file=sys.stderr)
+        return 2
+    try:
         with PlannerClient(
             args.connect, prefix=args.prefix, timeout=args.timeout, config=args.config
         ) as client:
@@ -238,14 +192,11 @@ def run_request(args: argparse.Namespace) -> int:
                 args.robot,
                 task,
                 args.method,
-                faults=args.fault,
-                options=options or None,
+                faults=faults,
+                options=options,
                 allowed_planning_time=args.allowed_planning_time,
                 id=args.id,
             )
-    except (OSError, json.JSONDecodeError) as exc:
-        print(f"uvms-plan request: --task {args.task}: {exc}", file=sys.stderr)
-        return 2
     except UVMSPlannerError as exc:
         print(json.dumps({"error": exc.to_dict()}), file=sys.stderr)
         return 1
@@ -265,6 +216,11 @@ def run_request(args: argparse.Namespace) -> int:
     }
     print(json.dumps(summary, indent=2))
     return 0
+
+
+#: The subcommands this module adds to ``uvms-plan`` (entry points in ``pyproject.toml``).
+SERVE = Subcommand("run the Zenoh planning service", add_serve_arguments, run_serve)
+REQUEST = Subcommand("ask a running service for a plan", add_request_arguments, run_request)
 
 
 def request_main(argv: list[str] | None = None) -> int:

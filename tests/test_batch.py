@@ -13,9 +13,9 @@ import pytest
 import planner
 from models.errors import InvalidRequestError
 from planner import batch
-from planner.batch import cli as batch_cli
 from planner.batch import fault_pairs
 from planner.batch.progress import Progress
+from planner.cli import batch as batch_cli
 
 # A short square (8 harmonics, 0.1 s grid): ~0.1-0.3 s per plan.
 SHORT_SQUARE = {"name": "square", "params": {"harmonics": 8, "dt": 0.1}}
@@ -281,22 +281,22 @@ def test_cli_handler_exit_codes(tmp_path: Path, capsys: pytest.CaptureFixture) -
     import argparse
 
     parser = argparse.ArgumentParser(prog="uvms-plan batch")
-    batch_cli.add_batch_arguments(parser)
+    batch_cli.add_arguments(parser)
     good = tmp_path / "good.jsonl"
     req = {"robot": "paper-uvms", "task": SHORT_SQUARE, "method": "pseudoinverse"}
     good.write_text(json.dumps(req) + "\n# a comment\n\n", encoding="utf-8")
     args = parser.parse_args([str(good), "--out", str(tmp_path / "a"), "--workers", "1"])
-    assert batch_cli.run_batch(args) == 0
+    assert batch_cli.run(args) == 0
     assert "batch: 1 ok, 0 failed, 0 skipped (resume)" in capsys.readouterr().out
     bad_job = tmp_path / "bad.jsonl"
     bad_job.write_text(json.dumps({**req, "method": "magic"}) + "\n", encoding="utf-8")
     args = parser.parse_args([str(bad_job), "-o", str(tmp_path / "b"), "--no-progress"])
-    assert batch_cli.run_batch(args) == 1
+    assert batch_cli.run(args) == 1
     assert batch.read_summary(tmp_path / "b").popitem()[1].error["code"] == "unknown_name"
     broken = tmp_path / "broken.jsonl"
     broken.write_text("{not json\n", encoding="utf-8")
     args = parser.parse_args([str(broken), "-o", str(tmp_path / "c")])
-    assert batch_cli.run_batch(args) == 2
+    assert batch_cli.run(args) == 2
     assert "line 1 is not JSON" in capsys.readouterr().err
 
 

@@ -1,68 +1,69 @@
 """``uvms-plan``: the command line, one module per subcommand.
 
-Subcommands: robots, tasks, plan, simulate, compare (modules here, each with ``HELP``,
-``add_arguments(parser)`` and ``run(args) -> int``), and serve, request (from
-``service.cli``) and batch (from ``planner.batch``), which are registered when they
-import (a missing optional dependency makes them print why instead).
+Subcommands: robots, tasks, plan, simulate, compare, batch (modules here, each with
+``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``), and those that other
+installed packages add through the ``uvms_planner.commands`` entry points (a
+:class:`Subcommand` each): ``serve`` and ``request`` come from :mod:`service.cli` that
+way, so the planner never imports the service or Zenoh. A subcommand that cannot be
+loaded (a missing optional dependency) prints why instead.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 from collections.abc import Callable, Sequence
+from importlib.metadata import entry_points
+from typing import Any, NamedTuple
 
 from models.errors import UVMSPlannerError
-from planner.cli import compare, plan, robots, simulate, tasks
 
-__all__ = ["build_parser", "main"]
+__all__ = ["ENTRY_POINTS", "Subcommand", "build_parser", "main"]
 
-#: (name, module) of the subcommands defined in this package, in the order of the help.
-_SUBCOMMANDS = (
-    ("robots", robots),
-    ("tasks", tasks),
-    ("plan", plan),
-    ("simulate", simulate),
-    ("compare", compare),
-)
-
-#: (name, help, module, add-arguments function, run function) of the subcommands that
-#: live in other packages.
-_ELSEWHERE = (
-    ("serve", "run the Zenoh planning service", "service.cli", "add_serve_arguments", "run_serve"),
-    (
-        "request",
-        "ask a running service for a plan",
-        "service.cli",
-        "add_request_arguments",
-        "run_request",
-    ),
-    (
-        "batch",
-        "plan many requests offline (local pool or Dask)",
-        "planner.batch",
-        "add_batch_arguments",
-        "run_batch",
-    ),
-)
+#: Entry-point group of the subcommands other packages add.
+ENTRY_POINTS = "uvms_planner.commands"
 
 
-def _optional(sub, name: str, help: str, module: str, add: str, run: str) -> None:
-    """Register a subcommand whose implementation lives in another module."""
-    p = sub.add_parser(name, help=help)
-    try:
-        mod = importlib.import_module(module)
-        getattr(mod, add)(p)
-        p.set_defaults(func=getattr(mod, run))
-    except (ImportError, AttributeError) as exc:
-        err = str(exc)
+class Subcommand(NamedTuple):
+    """A subcommand another package adds (the value of its entry point)."""
 
-        def unavailable(args: argparse.Namespace, _err: str = err) -> int:
-            print(f"uvms-plan {name}: not available in this installation ({_err})", file=sys.stderr)
-            return 2
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], Any]
+    run: Callable[[argparse.Namespace], int]
 
-        p.set_defaults(func=unavailable)
+
+def _own() -> list[tuple[str, Subcommand]]:
+    """The subcommands of this package, in the order of the help."""
+    from planner.cli import batch, compare, plan, robots, simulate, tasks
+
+    mods = {
+        "robots": robots,
+        "tasks": tasks,
+        "plan": plan,
+        "simulate": simulate,
+        "compare": compare,
+        "batch": batch,
+    }
+    return [(n, Subcommand(m.HELP, m.add_arguments, m.run)) for n, m in mods.items()]
+
+
+def _unavailable(name: str, err: str) -> Subcommand:
+    def run(args: argparse.Namespace) -> int:
+        print(f"uvms-plan {name}: not available in this installation ({err})", file=sys.stderr)
+        return 2
+
+    return Subcommand(f"(not available: {err})", lambda parser: None, run)
+
+
+def _plugins() -> list[tuple[str, Subcommand]]:
+    """The subcommands of the ``uvms_planner.commands`` entry points, by name."""
+    out = []
+    for ep in sorted(entry_points(group=ENTRY_POINTS), key=lambda e: e.name):
+        try:
+            out.append((ep.name, ep.load()))
+        except ImportError as exc:  # e.g. an optional dependency is missing
+            out.append((ep.name, _unavailable(ep.name, str(exc))))
+    return out
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -72,12 +73,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Dynamics-based motion planning for underwater vehicle-manipulator systems.",
     )
     sub = ap.add_subparsers(dest="command", required=True)
-    for name, mod in _SUBCOMMANDS:
-        p = sub.add_parser(name, help=mod.HELP)
-        mod.add_arguments(p)
-        p.set_defaults(func=mod.run)
-    for spec in _ELSEWHERE:
-        _optional(sub, *spec)
+    for name, command in [*_own(), *_plugins()]:
+        p = sub.add_parser(name, help=command.help)
+        command.add_arguments(p)
+        p.set_defaults(func=command.run)
     return ap
 
 

@@ -27,7 +27,9 @@ __all__ = [
 def add_task_arguments(parser: argparse.ArgumentParser) -> None:
     """``--task NAME|FILE.json`` and ``--task-params JSON``."""
     parser.add_argument(
-        "--task", default="square", help="task name (see `uvms-plan tasks`) or .json spec"
+        "--task",
+        default="square",
+        help="task name (see `uvms-plan tasks`), or a task spec file (FILE.json or @FILE)",
     )
     parser.add_argument(
         "--task-params", default=None, help="task parameters as JSON, e.g. '{\"ramp\": true}'"
@@ -35,11 +37,11 @@ def add_task_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def task_spec(task: str, task_params: str | None) -> Any:
-    """The task for :func:`planner.plan`: a ``.json`` file's spec, ``{"name", "params"}``
-    when parameters are given, or the bare name."""
+    """The task for :func:`planner.plan`: a ``.json`` file's spec (``FILE.json`` or
+    ``@FILE``), ``{"name", "params"}`` when parameters are given, or the bare name."""
     params = json.loads(task_params) if task_params else {}
-    if task.endswith(".json"):
-        with open(task, encoding="utf-8") as fh:
+    if task.endswith(".json") or task.startswith("@"):
+        with open(task.removeprefix("@"), encoding="utf-8") as fh:
             return json.load(fh)
     return {"name": task, "params": params} if params else task
 

@@ -47,7 +47,7 @@ from planner.feedforward import feedforward_forces
 from planner.methods.base import MethodResult
 from planner.methods.context import Deadline, PlanningContext
 from planner.requests.options import ClosedFormOptions
-from problems.allocation_closed_form import weighted_pseudoinverse
+from problems.allocation.closed_form import weighted_pseudoinverse
 
 __all__ = [
     "DragGradient",

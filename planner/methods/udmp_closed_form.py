@@ -8,11 +8,11 @@ from the modal analysis, plus the null-space drag gradient (``drag_gain``, eqs. 
 
 from __future__ import annotations
 
-from planner.tasks import frequency_split
 from planner.methods._closed_form import closed_form_result, udmp_weights
 from planner.methods.base import MethodResult, PlanningMethod
 from planner.methods.context import PlanningContext
 from planner.requests.options import UDMPClosedFormOptions
+from planner.tasks import frequency_split
 
 __all__ = ["UDMPClosedForm"]
 

@@ -38,7 +38,7 @@ class UDMPNLP(PlanningMethod):
     holds_gil = False  # IPOPT releases the GIL while it solves
 
     def plan(self, ctx: PlanningContext, options: NLPMethodOptions) -> MethodResult:
-        from problems.trajectory_nlp import TrajectoryNLP, interval_masks
+        from problems.trajectory import TrajectoryNLP, interval_masks
 
         robot, task = ctx.robot, ctx.task
         N = options.intervals or min(100, len(ctx.t) - 1)

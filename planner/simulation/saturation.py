@@ -24,7 +24,7 @@ from planner.plan_result import Plan
 from planner.simulation.control import Command
 from planner.simulation.gains import saturation_constants
 from planner.simulation.references import References, interp_columns
-from problems.allocation_closed_form import (
+from problems.allocation.closed_form import (
     saturation_gradient,
     saturation_weights,
     weighted_pseudoinverse,
@@ -132,7 +132,7 @@ class SaturationLaw:
     ``gamma`` is subtracted *inside* the pseudoinverse (the OCR'd eqs. 31 and 37 subtract
     it outside, which adds a jerk [m/s^3] to a force rate [N/s]); then
     ``q''' = eta nu + gamma = v`` and ``e''' + K1 e'' + K2 e' + K3 e = 0`` (eq. 36).
-    The weights ``hbar_i`` are :func:`problems.allocation_closed_form.saturation_weights`
+    The weights ``hbar_i`` are :func:`problems.allocation.closed_form.saturation_weights`
     of ``F_d`` with ``C_i`` of :func:`planner.simulation.gains.saturation_constants` and
     the approaching/departing rule (gradient of the previous step); ``k_sat = 0`` gives
     ``hbar = 1`` (fault-tolerant dynamic feedback without saturation weights).

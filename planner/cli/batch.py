@@ -1,4 +1,4 @@
-"""``uvms-plan batch``: arguments and handler."""
+"""``uvms-plan batch``: plan many requests offline (local pool or Dask)."""
 
 from __future__ import annotations
 
@@ -12,11 +12,13 @@ from planner.batch import fault_pairs
 from planner.batch.manifest import load_manifest
 from planner.batch.run import run_jobs
 
-__all__ = ["add_batch_arguments", "run_batch"]
+__all__ = ["HELP", "add_arguments", "run"]
+
+HELP = "plan many requests offline (local pool or Dask)"
 
 
-def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``uvms-plan batch`` (the lead wires ``run_batch`` as its handler)."""
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``uvms-plan batch``."""
     parser.add_argument(
         "manifest",
         help="manifest file (.toml with [[jobs]] / [sweep], or .jsonl), or the built-in "
@@ -53,7 +55,7 @@ def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def run_batch(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     """Handler of ``uvms-plan batch``; returns the exit code.
 
     0 when every job succeeded, 1 when some failed, 2 for a bad manifest or arguments.
