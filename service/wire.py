@@ -22,16 +22,11 @@ Arrays travel compact (:mod:`planner.requests.arrays`). JSON has no NaN or Infin
 non-finite numbers in replies (metrics, stats, check ratios) travel as the strings
 ``"NaN"``, ``"Infinity"``, ``"-Infinity"``; requests may not contain any.
 
-Safety
-------
-Nothing is unpickled or evaluated. A request is refused with
-:class:`~models.errors.InvalidRequestError` (wire code ``invalid_request``) before any
-robot is loaded or solver built when it is larger than ``max_payload_bytes``, not UTF-8,
-not JSON, nested deeper than the interpreter allows, has duplicate or unknown keys,
-wrong types, ``NaN``/``Infinity`` (also ``1e999``, which JSON parsers turn into
-infinity), integers longer than 30 digits, or sizes past the limits of
-:mod:`planner.requests.common`. (pydantic's own JSON parser accepts duplicate keys and
-``NaN``: bodies are parsed here first.)
+Safety: nothing is unpickled or evaluated. A request is refused (``invalid_request``)
+before any robot is loaded or solver built when it is larger than ``max_payload_bytes``,
+not UTF-8 JSON, too deep, has duplicate or unknown keys, wrong types, ``NaN``/``Infinity``
+(also ``1e999``), integers over 30 digits, or sizes past :mod:`planner.requests.common`
+(pydantic's own parser would take duplicate keys and ``NaN``: bodies are parsed here).
 """
 
 from __future__ import annotations

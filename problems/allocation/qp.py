@@ -34,19 +34,14 @@ Symbols: ``E`` = ``allocation_matrix`` (m, p), ``F`` actuator forces (p,) [N or 
 from __future__ import annotations
 
 import time
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models._arrays import freeze as _readonly
 from models.errors import InvalidRequestError, UnknownNameError
-from problems.allocation.backends import (
-    Backend,
-    QPData,
-    RawSolution,
-    backend_class,
-)
+from problems.allocation.backends import Backend, QPData, RawSolution, backend_class
 from problems.allocation.bounds import effective_bounds
 from problems.allocation.checks import (
     check_allocation_matrix,
@@ -60,27 +55,17 @@ from problems.allocation.checks import (
     check_weights,
 )
 from problems.allocation.closed_form import weighted_pseudoinverse
-from problems.allocation.result import AllocationResult, AllocationTrajectory, trajectory_stats
+from problems.allocation.result import (
+    AllocationResult,
+    AllocationTrajectory,
+    Step,
+    trajectory_stats,
+)
 
 __all__ = ["AllocationQP", "AllocationResult", "AllocationTrajectory"]
 
 _MODES = ("slack", "scale")
 _MASK_CACHE_SIZE = 256
-
-
-class _Step(NamedTuple):
-    """One allocated step, before it is frozen into a result."""
-
-    F: NDArray[np.float64]
-    tau_achieved: NDArray[np.float64]
-    unmet: NDArray[np.float64]
-    status: str
-    iterations: int
-    active: NDArray[np.bool_]
-    saturated: bool
-    clipped: float
-    scale: float
-    message: str
 
 
 class AllocationQP:
@@ -337,7 +322,7 @@ class AllocationQP:
         F_prev: ArrayLike | None,
         dt: float | None,
         limits: ArrayLike | None,
-    ) -> _Step:
+    ) -> Step:
         lo, hi, lo0, hi0, tol, rated = self._bounds(healthy, F_prev, dt, limits)
         if self._mode == "scale":
             tau_in, gain, a_max = self._scale_target(tau, healthy)
@@ -365,7 +350,7 @@ class AllocationQP:
             alpha = min(max(raw.a / a_max, 0.0), 1.0) if a_max > 0.0 else 1.0
         else:
             alpha = 1.0
-        return _Step(
+        return Step(
             F, tau_ach, unmet, status, raw.iterations, active, saturated, clipped, alpha, message
         )
 

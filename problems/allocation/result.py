@@ -5,12 +5,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["AllocationResult", "AllocationTrajectory", "trajectory_stats"]
+__all__ = ["AllocationResult", "AllocationTrajectory", "Step", "trajectory_stats"]
 
 
 @dataclass(frozen=True)
@@ -136,3 +136,18 @@ def trajectory_stats(
         "max_clip": float(np.max(clipped)) if N else 0.0,
         "mean_iterations": float(np.mean(iterations)) if N else 0.0,
     }
+
+
+class Step(NamedTuple):
+    """One allocated step, before it is frozen into an :class:`AllocationResult`."""
+
+    F: NDArray[np.float64]
+    tau_achieved: NDArray[np.float64]
+    unmet: NDArray[np.float64]
+    status: str
+    iterations: int
+    active: NDArray[np.bool_]
+    saturated: bool
+    clipped: float
+    scale: float
+    message: str
