@@ -464,7 +464,7 @@ GOOD_P = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]
         (
             {"waypoints": {"t": GOOD_T, "p": [[0, 0, 0], [1, 0, "x"], [1, 1, 0], [0, 1, 0]]}},
             InvalidRequestError,
-            "task.waypoints.p",
+            "task.waypoints.p[1]",
         ),
         (
             {"waypoints": {"t": GOOD_T, "p": GOOD_P, "blend_time": -0.1}},

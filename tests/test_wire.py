@@ -98,7 +98,7 @@ def test_compact_array_is_little_endian_row_major():
         ({"dtype": "float64", "shape": [1], "data": "!!!!!!!!!!!="}, "x.data"),
         ({"dtype": "float64", "shape": [-1], "data": ""}, "x.shape"),
         ({"dtype": "float64", "shape": [1, 1], "data": "AAAAAAAA8D8="}, "x.shape"),  # ndim
-        ({"dtype": "float64", "shape": [1], "data": "AAAAAAAA+H8="}, "x"),  # NaN
+        ({"dtype": "float64", "shape": [1], "data": "AAAAAAAA+H8="}, "x[0]"),  # NaN
         ({"dtype": "float64", "shape": [1], "data": "AAAAAAAA8D8=", "x": 1}, "x.x"),
         ([1.0, True], "x"),
         ([1.0, "2"], "x"),
@@ -193,7 +193,7 @@ BAD_REQUESTS = {
     ),
     "samples decreasing": (
         _with(task={"samples": {"t": [0.0, 1.0, 1.0], "p": [[0, 0, 0]] * 3}}),
-        "task.samples.t",
+        "task.samples.t[2]",
     ),
     "samples wrong width": (
         _with(task={"samples": {"t": [0.0, 1.0], "p": [[0, 0], [0, 0]]}}),

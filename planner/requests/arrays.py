@@ -219,8 +219,10 @@ def decode_array(
     if ndim == 2 and cols is not None and arr.shape[1] != cols:
         raise _bad(f"{field} has {arr.shape[1]} columns; {cols} required", field)
     if finite and arr.size and not np.all(np.isfinite(arr)):
-        k = int(np.flatnonzero(~np.isfinite(arr))[0])
-        raise _bad(f"{field} contains {fmt(arr.flat[k])}; finite values required", field)
+        row = int(np.nonzero((~np.isfinite(arr.reshape(arr.shape[0], -1))).any(axis=1))[0][0])
+        where = f"{field}[{row}]"
+        value = arr[row].tolist() if arr.ndim == 2 else fmt(float(arr[row]))
+        raise _bad(f"{where} = {value} is not finite; finite values required", where)
     return arr
 
 

@@ -14,26 +14,49 @@ A task spec is one of
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from models.declared import HERE, NAME_RE, Declared, Float, Name, custom_error
+from models.declared import HERE, NAME_RE, Declared, Float, Int, Name, custom_error, fmt
 
 from .arrays import matrix, vector
 from .common import MAX_SAMPLES, MAX_WAYPOINTS, Params
 
-__all__ = ["Samples", "TaskSpec", "Waypoints"]
+__all__ = [
+    "NAMED_TASKS",
+    "CircleParams",
+    "LineParams",
+    "NamedTaskParams",
+    "OdinParams",
+    "Samples",
+    "SquareParams",
+    "TaskSpec",
+    "Waypoints",
+]
 
 _KINDS = ("name", "waypoints", "samples")
+_MAX_HARMONICS = 1000
+_MAX_CYCLES = 1000
+
+Positive = Annotated[Float, Field(gt=0.0)]
+NonNegative = Annotated[Float, Field(ge=0.0)]
 
 
 def _times(t: np.ndarray) -> np.ndarray:
+    """Task times: starting at 0 (to 1e-12 s, then set to 0) and strictly increasing."""
+    if abs(t[0]) > 1e-12:
+        raise custom_error(f"{HERE}.t[0] = {fmt(t[0])} s; a task starts at t = 0 s", ".t[0]")
+    t[0] = 0.0
     steps = np.diff(t)
     if np.any(steps <= 0.0):
-        k = int(np.nonzero(steps <= 0.0)[0][0])
-        raise custom_error(f"{HERE}.t must be strictly increasing (t[{k + 1}] <= t[{k}])", ".t")
+        i = int(np.nonzero(steps <= 0.0)[0][0]) + 1
+        raise custom_error(
+            f"{HERE}.t[{i}] = {fmt(t[i])} s is not after t[{i - 1}] = {fmt(t[i - 1])} s; "
+            "times must increase strictly",
+            f".t[{i}]",
+        )
     return t
 
 
@@ -133,3 +156,141 @@ class TaskSpec(Declared):
             return {"name": self.name, "params": dict(self.params)} if self.params else self.name
         body = self.waypoints if self.waypoints is not None else self.samples
         return {self.kind: body.model_dump(exclude_none=True)}
+
+
+# ---------------------------------------------------------------------- named tasks
+
+
+class NamedTaskParams(Declared):
+    """Parameters of a named task (``task.params``); the defaults are the paper's."""
+
+    where: ClassVar[str] = "task.params"
+    description: ClassVar[str] = ""
+
+    dt: Positive = Field(0.05, description="Suggested planning step [s].")
+
+    def horizon(self) -> float:
+        """The task's length before any ramp [s] (the upper bound of ``dt``)."""
+        raise NotImplementedError
+
+    @model_validator(mode="after")
+    def _dt_fits(self) -> NamedTaskParams:
+        dt, horizon = self.dt, self.horizon()
+        if dt > horizon:
+            raise custom_error(
+                f"{HERE}.dt = {fmt(dt)} is out of range; allowed (0, {fmt(horizon)}] s", ".dt"
+            )
+        return self
+
+
+class _Periodic(NamedTaskParams):
+    period: Positive
+    cycles: Annotated[Int, Field(ge=1, le=_MAX_CYCLES)] = 1
+    ramp: bool | NonNegative | None = Field(
+        False, description="false, true (a quarter period), or the ramp time [s]."
+    )
+
+    def horizon(self) -> float:
+        return self.cycles * self.period
+
+    def ramp_time(self) -> float:
+        """0 for no ramp; ``period / 4`` (at most the horizon) for true; else seconds."""
+        if self.ramp is False or self.ramp is None:
+            return 0.0
+        if self.ramp is True:
+            return min(0.25 * self.period, self.horizon())
+        return float(self.ramp)
+
+    @model_validator(mode="after")
+    def _ramp_fits(self) -> _Periodic:
+        if not isinstance(self.ramp, bool) and self.ramp is not None:
+            if self.ramp > self.horizon():
+                raise custom_error(
+                    f"{HERE}.ramp = {fmt(self.ramp)} is out of range; allowed "
+                    f"[0, {fmt(self.horizon())}] s",
+                    ".ramp",
+                )
+        return self
+
+
+class SquareParams(_Periodic):
+    """2k x 2k square in the horizontal plane, period 2L = 10 s, 0.8 m/s (paper eqs.
+    18-19), Fourier series truncated at p1 = 30."""
+
+    description: ClassVar[str] = (
+        "2k x 2k square in the horizontal plane, period 2L = 10 s, 0.8 m/s "
+        "(paper eqs. 18-19), Fourier series truncated at p1 = 30"
+    )
+
+    k: Positive = Field(1.0, description="Half the side [m].")
+    period: Positive = Field(10.0, description="Period 2L [s].")
+    harmonics: Annotated[Int, Field(ge=1, le=_MAX_HARMONICS)] = 30
+
+
+class CircleParams(_Periodic):
+    """Circle of diameter 2.65 m in the horizontal plane in 20 s (paper section 5.2)."""
+
+    description: ClassVar[str] = (
+        "circle of diameter 2.65 m in the horizontal plane in 20 s (paper section 5.2)"
+    )
+
+    diameter: Positive = Field(2.65, description="[m]")
+    period: Positive = Field(20.0, description="[s]")
+
+
+AccelFraction = Annotated[Float, Field(gt=0.0, le=0.5)]
+
+
+class LineParams(NamedTaskParams):
+    """10 m straight line in 15 s, trapezoidal velocity with smooth ramps (section 6.2)."""
+
+    description: ClassVar[str] = (
+        "10 m straight line in 15 s, trapezoidal velocity with smooth ramps (paper section 6.2)"
+    )
+
+    length: Positive = Field(10.0, description="[m]")
+    duration: Positive = Field(15.0, description="[s]")
+    direction: Annotated[list[Float], Field(min_length=3, max_length=3)] = Field(
+        default_factory=lambda: [1.0, 0.0, 0.0], description="NED direction (any length)."
+    )
+    accel_fraction: AccelFraction = 0.2
+
+    def horizon(self) -> float:
+        return self.duration
+
+    @model_validator(mode="after")
+    def _direction(self) -> LineParams:
+        if float(np.linalg.norm(self.direction)) < 1e-12:
+            raise custom_error(
+                f"{HERE}.direction = {self.direction} must be non-zero", ".direction"
+            )
+        return self
+
+
+class OdinParams(NamedTaskParams):
+    """2 m down, 2 m in y, 2 m in x (120 s each), hover 40 s (paper section 4.3)."""
+
+    description: ClassVar[str] = (
+        "2 m down in 120 s, 2 m in y in 120 s, 2 m in x in 120 s, "
+        "hover 40 s, trapezoidal velocity (paper section 4.3)"
+    )
+
+    depth: Float = Field(2.0, description="[m] along +z")
+    sway: Float = Field(2.0, description="[m] along +y")
+    surge: Float = Field(2.0, description="[m] along +x")
+    segment_time: Positive = Field(120.0, description="[s] per move")
+    hover_time: NonNegative = Field(40.0, description="[s]")
+    accel_fraction: AccelFraction = 0.2
+    dt: Positive = Field(0.5, description="Suggested planning step [s].")
+
+    def horizon(self) -> float:
+        return 3 * self.segment_time + self.hover_time
+
+
+#: The named tasks: name -> the declared model of their parameters (in listing order).
+NAMED_TASKS: dict[str, type[NamedTaskParams]] = {
+    "square": SquareParams,
+    "circle": CircleParams,
+    "line": LineParams,
+    "odin-depth-sway-surge": OdinParams,
+}

@@ -57,6 +57,7 @@ from numpy.polynomial import Polynomial
 
 from models._arrays import readonly
 from models.errors import UnknownNameError
+from planner.requests.tasks import NAMED_TASKS
 from planner.tasks.curves import Curve, PiecewisePolynomial
 from planner.tasks.fourier import FourierSeries, fourier_series
 from planner.tasks.smoothstep import SMOOTHSTEP_INTEGRAL
@@ -67,57 +68,26 @@ __all__ = ["circle", "line", "list_tasks", "odin", "square", "task_parameters"]
 
 _SQUARE_FFT_SAMPLES = 65536
 
-_DESCRIPTIONS = {
-    "square": "2k x 2k square in the horizontal plane, period 2L = 10 s, 0.8 m/s "
-    "(paper eqs. 18-19), Fourier series truncated at p1 = 30",
-    "circle": "circle of diameter 2.65 m in the horizontal plane in 20 s (paper section 5.2)",
-    "line": "10 m straight line in 15 s, trapezoidal velocity with smooth ramps "
-    "(paper section 6.2)",
-    "odin-depth-sway-surge": "2 m down in 120 s, 2 m in y in 120 s, 2 m in x in 120 s, "
-    "hover 40 s, trapezoidal velocity (paper section 4.3)",
-}
-
-_DEFAULTS: dict[str, dict[str, Any]] = {
-    "square": {"k": 1.0, "period": 10.0, "harmonics": 30, "cycles": 1, "ramp": False, "dt": 0.05},
-    "circle": {"diameter": 2.65, "period": 20.0, "cycles": 1, "ramp": False, "dt": 0.05},
-    "line": {
-        "length": 10.0,
-        "duration": 15.0,
-        "direction": [1.0, 0.0, 0.0],
-        "accel_fraction": 0.2,
-        "dt": 0.05,
-    },
-    "odin-depth-sway-surge": {
-        "depth": 2.0,
-        "sway": 2.0,
-        "surge": 2.0,
-        "segment_time": 120.0,
-        "hover_time": 40.0,
-        "accel_fraction": 0.2,
-        "dt": 0.5,
-    },
-}
-
 
 def list_tasks() -> dict[str, str]:
     """Named tasks: ``{name: one-line description}`` (ordered)."""
-    return dict(_DESCRIPTIONS)
+    return {name: model.description for name, model in NAMED_TASKS.items()}
 
 
 def task_parameters(name: str) -> dict[str, Any]:
-    """Default parameters of a named task (a fresh dict)."""
-    if name not in _DEFAULTS:
+    """Default parameters of a named task (a fresh dict; the declared model's defaults)."""
+    if name not in NAMED_TASKS:
         raise UnknownNameError(
-            f"unknown task {name!r}; valid names: {sorted(_DEFAULTS)}", field="task.name"
+            f"unknown task {name!r}; valid names: {sorted(NAMED_TASKS)}", field="task.name"
         )
-    return copy.deepcopy(_DEFAULTS[name])
+    return NAMED_TASKS[name]().model_dump()
 
 
 def _named_fields(name: str, params: dict) -> dict[str, Any]:
     """The Task fields every named task fills alike: name, description, spec, parameters."""
     return dict(
         name=name,
-        description=_DESCRIPTIONS[name],
+        description=NAMED_TASKS[name].description,
         spec={"name": name, "params": copy.deepcopy(params)},
         param_values=copy.deepcopy(params),
     )

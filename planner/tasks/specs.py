@@ -1,10 +1,13 @@
 """Task specs: :func:`load_task` turns a name or a spec dict into a :class:`Task`.
 
-Every check of a spec dict lives here: its keys, the kind of task, the named tasks'
-parameters (types and ranges), and the fields of waypoint and sample specs. The builders
-(:mod:`planner.tasks.named`, :mod:`planner.tasks.user`) receive values in range. Errors
-are :class:`~models.errors.InvalidRequestError` (``UnknownNameError`` for a task name)
-whose ``field`` is the path in the request, e.g. ``"task.waypoints.t[3]"``,
+A spec is validated by the declared models of :mod:`planner.requests.tasks` (the same
+ones the service and batch manifests use): :class:`~planner.requests.TaskSpec` for its
+form, the named task's parameter model (``NAMED_TASKS``) for ``params``. What depends on
+several values at once and on the task's own arithmetic (blends that fit their segments,
+``dt`` within the duration) is checked here. The builders (:mod:`planner.tasks.named`,
+:mod:`planner.tasks.user`) receive values in range. Errors are
+:class:`~models.errors.InvalidRequestError` (``UnknownNameError`` for a task name) whose
+``field`` is the path in the request, e.g. ``"task.waypoints.t[3]"``,
 ``"task.params.harmonics"``.
 
 Spec forms
@@ -19,119 +22,84 @@ Spec forms
 
 from __future__ import annotations
 
-import copy
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from models.errors import UnknownNameError
+from planner.requests.tasks import (
+    NAMED_TASKS,
+    CircleParams,
+    LineParams,
+    OdinParams,
+    Samples,
+    SquareParams,
+    TaskSpec,
+    Waypoints,
+)
 from planner.tasks import named
 from planner.tasks.blends import blend_durations
-from planner.tasks.checks import (
-    bad,
-    finite,
-    int_in,
-    numeric_array,
-    positive,
-    valid_points,
-    valid_times,
-)
+from planner.tasks.checks import bad, positive
 from planner.tasks.task import Task
-from planner.tasks.user import check_boundary, sample_task, waypoint_task
+from planner.tasks.user import sample_task, waypoint_task
 
 __all__ = ["load_task"]
 
-_MAX_HARMONICS = 1000
 _PARAMS = "task.params"
-
-
-def _check_keys(spec: Mapping, allowed: tuple[str, ...], field: str) -> None:
-    for key in spec:
-        if key not in allowed:
-            where = f"{field}.{key}" if field else str(key)
-            raise bad(f"unknown key {key!r} in {field or 'spec'}; allowed: {list(allowed)}", where)
 
 
 # ---------------------------------------------------------------------------- named tasks
 
 
-def _ramp_time(value: Any, period: float, base: float, field: str) -> float:
-    """0 for no ramp; ``period / 4`` for True; else seconds in (0, base]."""
-    if value is False or value is None:
-        return 0.0
-    if value is True:
-        return min(0.25 * period, base)
-    return positive(value, field, allow_zero=True, upper=base)
-
-
-def _square(params: dict) -> Task:
-    f = _PARAMS
-    k = positive(params["k"], f"{f}.k")
-    P = positive(params["period"], f"{f}.period")
-    p1 = int_in(params["harmonics"], f"{f}.harmonics", 1, _MAX_HARMONICS)
-    cycles = int_in(params["cycles"], f"{f}.cycles", 1, 1000)
-    ramp = _ramp_time(params["ramp"], P, cycles * P, f"{f}.ramp")
-    dt = positive(params["dt"], f"{f}.dt", upper=cycles * P)
+def _square(p: SquareParams) -> Task:
     return named.square(
-        k=k, period=P, harmonics=p1, cycles=cycles, ramp_time=ramp, dt=dt, params=params
+        k=p.k,
+        period=p.period,
+        harmonics=p.harmonics,
+        cycles=p.cycles,
+        ramp_time=p.ramp_time(),
+        dt=p.dt,
+        params=p.model_dump(),
     )
 
 
-def _circle(params: dict) -> Task:
-    f = _PARAMS
-    diameter = positive(params["diameter"], f"{f}.diameter")
-    P = positive(params["period"], f"{f}.period")
-    cycles = int_in(params["cycles"], f"{f}.cycles", 1, 1000)
-    ramp = _ramp_time(params["ramp"], P, cycles * P, f"{f}.ramp")
-    dt = positive(params["dt"], f"{f}.dt", upper=cycles * P)
+def _circle(p: CircleParams) -> Task:
     return named.circle(
-        diameter=diameter, period=P, cycles=cycles, ramp_time=ramp, dt=dt, params=params
+        diameter=p.diameter,
+        period=p.period,
+        cycles=p.cycles,
+        ramp_time=p.ramp_time(),
+        dt=p.dt,
+        params=p.model_dump(),
     )
 
 
-def _line(params: dict) -> Task:
-    f = _PARAMS
-    length = positive(params["length"], f"{f}.length")
-    T = positive(params["duration"], f"{f}.duration")
-    frac = positive(params["accel_fraction"], f"{f}.accel_fraction", upper=0.5)
-    dt = positive(params["dt"], f"{f}.dt", upper=T)
-    direction = numeric_array(params["direction"], f"{f}.direction")
-    if direction.shape != (3,) or not np.all(np.isfinite(direction)):
-        raise bad(
-            f"{f}.direction must be a finite [x, y, z] vector, got {params['direction']!r}",
-            f"{f}.direction",
-        )
-    if float(np.linalg.norm(direction)) < 1e-12:
-        raise bad(f"{f}.direction = {params['direction']!r} must be non-zero", f"{f}.direction")
-    params = {**params, "direction": [float(x) for x in direction]}
+def _line(p: LineParams) -> Task:
     return named.line(
-        length=length, duration=T, direction=direction, accel_fraction=frac, dt=dt, params=params
+        length=p.length,
+        duration=p.duration,
+        direction=np.array(p.direction, dtype=float),
+        accel_fraction=p.accel_fraction,
+        dt=p.dt,
+        params=p.model_dump(),
     )
 
 
-def _odin(params: dict) -> Task:
-    f = _PARAMS
-    depth = finite(params["depth"], f"{f}.depth")
-    sway = finite(params["sway"], f"{f}.sway")
-    surge = finite(params["surge"], f"{f}.surge")
-    Ts = positive(params["segment_time"], f"{f}.segment_time")
-    Th = positive(params["hover_time"], f"{f}.hover_time", allow_zero=True)
-    frac = positive(params["accel_fraction"], f"{f}.accel_fraction", upper=0.5)
-    dt = positive(params["dt"], f"{f}.dt", upper=3 * Ts + Th)
+def _odin(p: OdinParams) -> Task:
     return named.odin(
-        depth=depth,
-        sway=sway,
-        surge=surge,
-        segment_time=Ts,
-        hover_time=Th,
-        accel_fraction=frac,
-        dt=dt,
-        params=params,
+        depth=p.depth,
+        sway=p.sway,
+        surge=p.surge,
+        segment_time=p.segment_time,
+        hover_time=p.hover_time,
+        accel_fraction=p.accel_fraction,
+        dt=p.dt,
+        params=p.model_dump(),
     )
 
 
-_NAMED: dict[str, Callable[[dict], Task]] = {
+_BUILDERS = {
     "square": _square,
     "circle": _circle,
     "line": _line,
@@ -139,70 +107,44 @@ _NAMED: dict[str, Callable[[dict], Task]] = {
 }
 
 
-def _named_task(spec: Mapping, params: dict) -> Task:
-    _check_keys(spec, ("name", "params"), "task")
-    name = spec["name"]
-    if not isinstance(name, str) or name not in _NAMED:
+def _named_task(name: str, given: Mapping[str, Any]) -> Task:
+    if name not in NAMED_TASKS:
         raise UnknownNameError(
-            f"unknown task {name!r}; valid names: {list(_NAMED)}", field="task.name"
+            f"unknown task {name!r}; valid names: {list(NAMED_TASKS)}", field="task.name"
         )
-    given = spec.get("params", {})
-    if given is None:
-        given = {}
-    if not isinstance(given, Mapping):
-        raise bad(f"task.params must be an object, got {type(given).__name__}", _PARAMS)
-    merged = named.task_parameters(name)
-    for key, value in {**given, **params}.items():
-        if key not in merged:
+    model = NAMED_TASKS[name]
+    allowed = sorted(model.model_fields)
+    for key in given:
+        if key not in model.model_fields:
             raise bad(
-                f"unknown parameter {key!r} for task {name!r}; allowed: {list(merged)}",
+                f"unknown parameter {key!r} for task {name!r}; allowed: {allowed}",
                 f"{_PARAMS}.{key}",
             )
-        merged[key] = copy.deepcopy(value)
-    return _NAMED[name](merged)
+    return _BUILDERS[name](model.parse(dict(given), _PARAMS))
 
 
 # ----------------------------------------------------------------------------- user tasks
 
 
-def _user_fields(spec: Any, field: str, optional: tuple[str, str]) -> tuple[np.ndarray, np.ndarray]:
-    """Checked ``(t, p)`` of a waypoint or sample spec (keys ``t``, ``p`` and ``optional``)."""
-    if not isinstance(spec, Mapping):
-        raise bad(f"{field} must be an object with keys t, p ({', '.join(optional)})", field)
-    _check_keys(spec, ("t", "p", *optional), field)
-    for key in ("t", "p"):
-        if key not in spec:
-            raise bad(f"{field}.{key} is missing", f"{field}.{key}")
-    t = valid_times(spec["t"], f"{field}.t")
-    return t, valid_points(spec["p"], f"{field}.p", t.shape[0])
+def _user_dt(dt: float | None, duration: float, field: str) -> float | None:
+    return None if dt is None else positive(dt, f"{field}.dt", upper=duration)
 
 
-def _user_dt(spec: Mapping, duration: float, field: str) -> float | None:
-    if "dt" in spec:
-        return positive(spec["dt"], f"{field}.dt", upper=duration)
-    return None
-
-
-def _waypoint_task(spec: Any) -> Task:
+def _waypoint_task(w: Waypoints) -> Task:
     fw = "task.waypoints"
-    t, p = _user_fields(spec, fw, ("blend_time", "dt"))
-    tb = spec.get("blend_time")
-    blend_durations(tb, t, fw)
-    return waypoint_task(t, p, tb, _user_dt(spec, float(t[-1]), fw))
+    blend_durations(w.blend_time, w.t, fw)
+    return waypoint_task(w.t, w.p, w.blend_time, _user_dt(w.dt, float(w.t[-1]), fw))
 
 
-def _samples_task(spec: Any) -> Task:
+def _samples_task(s: Samples) -> Task:
     fs = "task.samples"
-    t, p = _user_fields(spec, fs, ("boundary", "dt"))
-    boundary = spec.get("boundary", "natural")
-    check_boundary(boundary, fs)
-    return sample_task(t, p, boundary, _user_dt(spec, float(t[-1]), fs))
+    return sample_task(s.t, s.p, s.boundary, _user_dt(s.dt, float(s.t[-1]), fs))
 
 
 # ------------------------------------------------------------------------------ load_task
 
 
-def load_task(name_or_spec: str | Mapping | Task, **params: Any) -> Task:
+def load_task(name_or_spec: str | Mapping | TaskSpec | Task, **params: Any) -> Task:
     """Build a :class:`Task` from a name, a spec dict, or return a Task unchanged.
 
     Parameters
@@ -212,6 +154,7 @@ def load_task(name_or_spec: str | Mapping | Task, **params: Any) -> Task:
         * ``{"name": "square", "params": {"harmonics": 10, "ramp": True}}``;
         * ``{"waypoints": {"t": [...], "p": [[x, y, z], ...], "blend_time": tb, "dt": dt}}``;
         * ``{"samples": {"t": [...], "p": [[x, y, z], ...], "boundary": "natural", "dt": dt}}``;
+        * a :class:`~planner.requests.TaskSpec` (a decoded request's ``task``);
         * a :class:`Task` (returned as is; no ``params`` allowed).
     **params
         Parameters of a named task, overriding the spec's ``params`` (see
@@ -230,27 +173,17 @@ def load_task(name_or_spec: str | Mapping | Task, **params: Any) -> Task:
             raise bad("parameters cannot be given with a Task object", _PARAMS)
         return name_or_spec
     if isinstance(name_or_spec, str):
-        spec: Mapping = {"name": name_or_spec}
-    elif isinstance(name_or_spec, Mapping):
-        spec = name_or_spec
-    else:
+        name_or_spec = {"name": name_or_spec}
+    if not isinstance(name_or_spec, Mapping | TaskSpec):
         raise bad(
             f"task must be a name, a spec object or a Task, got {type(name_or_spec).__name__}",
             "task",
         )
-    kinds = [k for k in ("name", "waypoints", "samples") if k in spec]
-    if len(kinds) != 1:
-        raise bad(
-            "task spec must have exactly one of 'name', 'waypoints', 'samples'; "
-            f"got {sorted(spec)}",
-            "task",
-        )
-    kind = kinds[0]
-    if kind == "name":
-        return _named_task(spec, params)
+    spec = TaskSpec.parse(name_or_spec, "task")
+    if spec.name is not None:
+        return _named_task(spec.name, {**(spec.params or {}), **params})
     if params:
-        raise bad(f"parameters apply to named tasks only, not to {kind!r} tasks", _PARAMS)
-    _check_keys(spec, (kind,), "task")
-    if kind == "waypoints":
-        return _waypoint_task(spec["waypoints"])
-    return _samples_task(spec["samples"])
+        raise bad(f"parameters apply to named tasks only, not to {spec.kind!r} tasks", _PARAMS)
+    if spec.waypoints is not None:
+        return _waypoint_task(spec.waypoints)
+    return _samples_task(spec.samples)

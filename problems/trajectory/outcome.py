@@ -1,6 +1,5 @@
 """What a solve's end amounts to: the result, or the error IPOPT's status and the
-returned point mean for the request (raised with the result attached as
-``err.result``)."""
+returned point mean for the request (raised with the result as ``err.result``)."""
 
 from __future__ import annotations
 
@@ -15,7 +14,7 @@ __all__ = ["outcome"]
 
 def outcome(res: NLPResult, settings: NLPSettings) -> NLPResult:
     """``res`` if IPOPT succeeded (or stopped at its iteration limit at a feasible point),
-    else the error it amounts to, raised with ``err.result = res``.
+    else the error it amounts to, raised with the result (``err.result``).
 
     Raises
     ------
@@ -32,30 +31,32 @@ def outcome(res: NLPResult, settings: NLPSettings) -> NLPResult:
         return res
     feasible = res.constraint_violation <= max(10 * st.constr_viol_tol, 1e-5)
     if status in TIMEOUT:
-        err: Exception = PlanningTimeout(
+        raise PlanningTimeout(
             f"max_wall_time: IPOPT stopped after {iters} iterations and {res.ipopt_time:.3g} "
             f"s (budget {st.max_wall_time:.3g} s); constraint violation "
             f"{res.constraint_violation:.3g}",
             field="max_wall_time",
+            result=res,
         )
-    elif status == "Maximum_Iterations_Exceeded":
+    if status == "Maximum_Iterations_Exceeded":
         if feasible:
             return res
-        err = SolverError(
+        raise SolverError(
             f"max_iter: IPOPT reached its iteration limit ({iters}) at an infeasible point: "
             f"{describe(list(res.diagnosis))}",
             field="max_iter",
+            result=res,
         )
-    elif not feasible:
-        err = InfeasibleProblemError(
+    if not feasible:
+        raise InfeasibleProblemError(
             f"the request cannot be met (IPOPT: {status} after {iters} iterations): "
             f"{describe(list(res.diagnosis))}",
             field=_infeasible_field(res),
+            result=res,
         )
-    else:
-        err = SolverError(f"IPOPT failed: {status} after {iters} iterations", field="solver")
-    err.result = res  # type: ignore[attr-defined]
-    raise err
+    raise SolverError(
+        f"IPOPT failed: {status} after {iters} iterations", field="solver", result=res
+    )
 
 
 def _infeasible_field(res: NLPResult) -> str:
