@@ -67,7 +67,7 @@ class UDMPNLP(PlanningMethod):
                 robot.actuator_limits,
                 warm_start=warm,
                 max_wall_time=None if ctx.deadline.budget is None else ctx.deadline.remaining(),
-                settings=options.settings() or None,
+                settings=options,
                 rate_limits=rate_limits,
             )
         except InfeasibleProblemError as exc:
@@ -77,11 +77,10 @@ class UDMPNLP(PlanningMethod):
                 ) from exc
             raise
         ran = {
+            **options.given(),
             "intervals": N,
             "initial_guess": options.initial_guess,
             **({"rate_limits": rate_limits.tolist()} if rate_limits is not None else {}),
-            **options.settings(),
-            **({"build": options.build} if options.build is not None else {}),
         }
         stats = {
             **res.stats(),

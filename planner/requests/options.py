@@ -9,9 +9,10 @@ from __future__ import annotations
 
 from typing import Annotated, Any, ClassVar, Literal
 
-from pydantic import ConfigDict, Field, PlainValidator, WithJsonSchema
+from pydantic import Field, PlainValidator, WithJsonSchema
 
 from models.declared import HERE, DeclaredRoot, Float, Int, custom_error, fmt
+from problems.trajectory.options import NLPOptions, NLPSettings
 
 __all__ = [
     "ClosedFormOptions",
@@ -104,8 +105,10 @@ def _rates(value: Any) -> Any:
     return [float(x) for x in value] if isinstance(value, list | tuple) else float(value)
 
 
-class NLPMethodOptions(DeclaredRoot):
-    """Options of ``udmp-nlp``.
+class NLPMethodOptions(NLPSettings):
+    """Options of ``udmp-nlp``: the solver's settings (:class:`problems.NLPSettings`:
+    ``ee_tolerance`` [m], ``roll_pitch_limit`` [rad], ``terminal_rest``, ``weights``,
+    ``max_iter``, ``tol``, ...; never rebuild) and these.
 
     Attributes
     ----------
@@ -117,15 +120,10 @@ class NLPMethodOptions(DeclaredRoot):
     rate_limits
         Thrust-rate limits: one number [N/s] for every actuator or a list of ``p``.
     build
-        Build-time options of :class:`problems.NLPOptions` (``integrator``, ``jit``,
+        Build-time options (:class:`problems.NLPOptions`: ``integrator``, ``jit``,
         ``solver``, ...); a change rebuilds (cached on disk by content hash).
-    any other key
-        A solve-time setting of :class:`problems.NLPSettings` (``ee_tolerance`` [m],
-        ``roll_pitch_limit`` [rad], ``terminal_rest``, ``weights``, ``max_iter``, ``tol``,
-        ...): never rebuilds; validated by the solver's settings.
     """
 
-    model_config = ConfigDict(extra="allow")
     where: ClassVar[str] = "options"
 
     intervals: Annotated[Int, Field(ge=4, le=2000)] | None = None
@@ -145,8 +143,8 @@ class NLPMethodOptions(DeclaredRoot):
         ]
         | None
     ) = None
-    build: dict[str, Any] | None = None
+    build: NLPOptions | None = None
 
-    def settings(self) -> dict[str, Any]:
-        """The solve-time settings (every key that is not a method option)."""
-        return dict(self.model_extra or {})
+    def given(self) -> dict[str, Any]:
+        """The options the request set (JSON-able), for the plan's record."""
+        return self.model_dump(exclude_unset=True, mode="json")

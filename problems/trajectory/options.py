@@ -1,7 +1,7 @@
 """Options of the trajectory NLP: what is fixed at build time, and what a solve may change.
 
-Two frozen dataclasses, validated in their constructors (unknown keys are errors when
-built from a mapping):
+Three declared models (:mod:`models.declared`: frozen, unknown keys refused, errors as
+:class:`~models.errors.InvalidRequestError` naming ``options.<key>`` / ``settings.<key>``):
 
 * :class:`NLPOptions` -- **build time**. They change the symbolic problem or the compiled
   code, so they are part of the solver-cache key: the transcription scheme, whether the
@@ -12,17 +12,20 @@ built from a mapping):
   compiled functions and are made per setting).
 
 :class:`NLPWeights` holds the objective weights (dimensionless multipliers of the
-normalised terms documented in :mod:`problems.trajectory.transcription`).
+normalised terms documented in :mod:`problems.trajectory.transcription`). The planner's
+``udmp-nlp`` options (:class:`planner.requests.NLPMethodOptions`) extend
+:class:`NLPSettings`, so the settings are declared once.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields, replace
-from typing import Any
+from typing import Annotated, Any, ClassVar, Literal, TypeVar
 
-from models.errors import InvalidRequestError
+from pydantic import Field, Strict, field_validator
+
+from models.declared import Declared, DeclaredRoot, Float, Int
 
 __all__ = [
     "HSL_LIBRARY_ENV",
@@ -45,31 +48,16 @@ LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97")
 # IPOPT loads that file into the planner's process)
 HSL_LIBRARY_ENV = "UVMS_PLANNER_HSLLIB"
 
+S = TypeVar("S", bound=Declared)
 
-def _from_mapping(cls: type, data: Mapping[str, Any], field_name: str) -> Any:
-    names = {f.name for f in fields(cls)}
-    unknown = sorted(set(data) - names)
-    if unknown:
-        raise InvalidRequestError(
-            f"{field_name}: unknown key {unknown[0]!r}; allowed: {', '.join(sorted(names))}",
-            field=f"{field_name}.{unknown[0]}",
-        )
-    return cls(**dict(data))
+Positive = Annotated[Float, Field(gt=0.0)]
+NonNegative = Annotated[Float, Field(ge=0.0)]
+#: A positive number of seconds, or infinity for "no limit" (NaN refused).
+Budget = Annotated[float, Strict(), Field(gt=0.0)]
+Count = Annotated[Int, Field(ge=0)]
 
 
-def _positive(value: Any, name: str, allow_zero: bool = False, allow_inf: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InvalidRequestError(f"{name}: must be a number, got {value!r}", field=name)
-    v = float(value)
-    ok = (v >= 0.0 if allow_zero else v > 0.0) and (allow_inf or math.isfinite(v))
-    if math.isnan(v) or not ok:
-        rng = "[0, inf)" if allow_zero else "(0, inf)"
-        raise InvalidRequestError(f"{name}: must be in {rng}, got {value!r}", field=name)
-    return v
-
-
-@dataclass(frozen=True)
-class NLPOptions:
+class NLPOptions(DeclaredRoot):
     """Build-time options (part of the cache key).
 
     Attributes
@@ -93,61 +81,28 @@ class NLPOptions:
         NLP solver plugin (``"ipopt"``).
     """
 
-    integrator: str = "trapezoidal"
+    where: ClassVar[str] = "options"
+
+    integrator: Literal["trapezoidal", "hermite-simpson"] = "trapezoidal"
     rate_constraints: bool = True
     jit: bool = True
-    compiler: str = "gcc"
-    compiler_flags: tuple[str, ...] = ("-O1",)
-    solver: str = "ipopt"
-
-    def __post_init__(self) -> None:
-        if self.integrator not in INTEGRATORS:
-            raise InvalidRequestError(
-                f"options.integrator: {self.integrator!r} is not one of {list(INTEGRATORS)}",
-                field="options.integrator",
-            )
-        if self.solver not in SOLVERS:
-            raise InvalidRequestError(
-                f"options.solver: {self.solver!r} is not one of {list(SOLVERS)}",
-                field="options.solver",
-            )
-        for name in ("rate_constraints", "jit"):
-            if not isinstance(getattr(self, name), bool):
-                raise InvalidRequestError(
-                    f"options.{name}: must be true or false, got {getattr(self, name)!r}",
-                    field=f"options.{name}",
-                )
-        if not isinstance(self.compiler, str) or not self.compiler:
-            raise InvalidRequestError(
-                f"options.compiler: must be a command name, got {self.compiler!r}",
-                field="options.compiler",
-            )
-        flags = self.compiler_flags
-        if isinstance(flags, str) or not all(isinstance(f, str) for f in flags):
-            raise InvalidRequestError(
-                f"options.compiler_flags: must be a list of strings, got {flags!r}",
-                field="options.compiler_flags",
-            )
-        object.__setattr__(self, "compiler_flags", tuple(flags))
+    compiler: Annotated[str, Strict(), Field(min_length=1)] = "gcc"
+    compiler_flags: tuple[Annotated[str, Strict()], ...] = ("-O1",)
+    solver: Literal["ipopt"] = "ipopt"
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any] | NLPOptions | None) -> NLPOptions:
         """Options from a mapping (unknown keys are errors), an instance, or ``None``."""
-        if data is None:
-            return cls()
-        if isinstance(data, NLPOptions):
-            return data
-        return _from_mapping(cls, data, "options")
+        return cls.parse(data)
 
     def key(self) -> dict[str, Any]:
         """JSON-able description used in the cache key."""
-        d = asdict(self)
+        d = self.model_dump()
         d["compiler_flags"] = list(self.compiler_flags)
         return d
 
 
-@dataclass(frozen=True)
-class NLPWeights:
+class NLPWeights(Declared):
     """Objective weights (dimensionless; each term is normalised, see the transcription).
 
     Attributes
@@ -170,30 +125,21 @@ class NLPWeights:
         the acceleration term does not see; default 0, off).
     """
 
-    acceleration: float = 1.0
-    jerk: float = 0.01
-    drag: float = 1.0
-    effort: float = 1.0
-    smoothness: float = 0.01
-    velocity: float = 0.0
+    where: ClassVar[str] = "weights"
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            object.__setattr__(
-                self, f.name, _positive(getattr(self, f.name), f"weights.{f.name}", True)
-            )
+    acceleration: NonNegative = 1.0
+    jerk: NonNegative = 0.01
+    drag: NonNegative = 1.0
+    effort: NonNegative = 1.0
+    smoothness: NonNegative = 0.01
+    velocity: NonNegative = 0.0
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any] | NLPWeights | None) -> NLPWeights:
-        if data is None:
-            return cls()
-        if isinstance(data, NLPWeights):
-            return data
-        return _from_mapping(cls, data, "weights")
+        return cls.parse(data)
 
 
-@dataclass(frozen=True)
-class NLPSettings:
+class NLPSettings(DeclaredRoot):
     """Solve-time settings (never rebuild).
 
     Attributes
@@ -234,80 +180,35 @@ class NLPSettings:
         IPOPT verbosity (0 silent).
     """
 
-    ee_tolerance: float = 1e-3
-    roll_pitch_limit: float = math.radians(30.0)
-    terminal_rest: bool = False
-    weights: NLPWeights = field(default_factory=NLPWeights)
-    tol: float = 1e-6
-    acceptable_tol: float = 1e-4
-    constr_viol_tol: float = 1e-6
-    max_iter: int = 500
-    max_wall_time: float = math.inf
-    mu_strategy: str = "adaptive"
-    linear_solver: str = "mumps"
-    mu_min: float = 1e-9
-    warm_mu_init: float = 1e-4
-    warm_bound_push: float = 1e-6
-    print_level: int = 0
+    where: ClassVar[str] = "settings"
 
-    def __post_init__(self) -> None:
-        object.__setattr__(
-            self, "ee_tolerance", _positive(self.ee_tolerance, "settings.ee_tolerance")
-        )
-        lim = _positive(self.roll_pitch_limit, "settings.roll_pitch_limit")
-        if lim >= math.pi / 2:
-            raise InvalidRequestError(
-                f"settings.roll_pitch_limit: must be in (0, pi/2) rad, got {lim!r}",
-                field="settings.roll_pitch_limit",
-            )
-        object.__setattr__(self, "roll_pitch_limit", lim)
-        if not isinstance(self.terminal_rest, bool):
-            raise InvalidRequestError(
-                f"settings.terminal_rest: must be true or false, got {self.terminal_rest!r}",
-                field="settings.terminal_rest",
-            )
-        object.__setattr__(self, "weights", NLPWeights.from_mapping(self.weights))
-        for name in (
-            "tol",
-            "acceptable_tol",
-            "constr_viol_tol",
-            "mu_min",
-            "warm_mu_init",
-            "warm_bound_push",
-        ):
-            object.__setattr__(self, name, _positive(getattr(self, name), f"settings.{name}"))
-        object.__setattr__(
-            self,
-            "max_wall_time",
-            _positive(self.max_wall_time, "settings.max_wall_time", allow_inf=True),
-        )
-        for name in ("max_iter", "print_level"):
-            val = getattr(self, name)
-            if isinstance(val, bool) or not isinstance(val, int) or val < 0:
-                raise InvalidRequestError(
-                    f"settings.{name}: must be an integer >= 0, got {val!r}",
-                    field=f"settings.{name}",
-                )
-        if self.linear_solver not in LINEAR_SOLVERS:
-            raise InvalidRequestError(
-                f"settings.linear_solver: {self.linear_solver!r} is not one of "
-                f"{list(LINEAR_SOLVERS)}",
-                field="settings.linear_solver",
-            )
-        if self.mu_strategy not in MU_STRATEGIES:
-            raise InvalidRequestError(
-                f"settings.mu_strategy: {self.mu_strategy!r} is not one of {list(MU_STRATEGIES)}",
-                field="settings.mu_strategy",
-            )
+    ee_tolerance: Positive = 1e-3
+    roll_pitch_limit: Annotated[Float, Field(gt=0.0, lt=math.pi / 2)] = math.radians(30.0)
+    terminal_rest: bool = False
+    weights: NLPWeights = Field(default_factory=NLPWeights)
+    tol: Positive = 1e-6
+    acceptable_tol: Positive = 1e-4
+    constr_viol_tol: Positive = 1e-6
+    max_iter: Count = 500
+    max_wall_time: Budget = math.inf
+    mu_strategy: Literal["monotone", "adaptive"] = "adaptive"
+    linear_solver: Literal["mumps", "ma27", "ma57", "ma77", "ma86", "ma97"] = "mumps"
+    mu_min: Positive = 1e-9
+    warm_mu_init: Positive = 1e-4
+    warm_bound_push: Positive = 1e-6
+    print_level: Count = 0
+
+    @field_validator("weights", mode="before")
+    @classmethod
+    def _weights(cls, value: Any) -> Any:
+        return NLPWeights() if value is None else value
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any] | NLPSettings | None) -> NLPSettings:
-        if data is None:
-            return cls()
-        if isinstance(data, NLPSettings):
-            return data
-        return _from_mapping(cls, data, "settings")
+    def from_mapping(cls: type[S], data: Mapping[str, Any] | S | None) -> S:
+        """Settings from a mapping (unknown keys are errors), an instance, or ``None``."""
+        return cls.parse(data)
 
-    def updated(self, **changes: Any) -> NLPSettings:
-        """A copy with some fields changed (``None`` values are ignored)."""
-        return replace(self, **{k: v for k, v in changes.items() if v is not None})
+    def updated(self: S, **changes: Any) -> S:
+        """A validated copy with some fields changed (``None`` values are ignored)."""
+        changes = {k: v for k, v in changes.items() if v is not None}
+        return self.replaced(**changes) if changes else self
