@@ -1,4 +1,4 @@
-"""``uvms-plan tasks``: the named tasks, one line each."""
+"""``uvms-plan tasks``: the named tasks and the planning methods, one line each."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import planner
 
 __all__ = ["HELP", "add_arguments", "run"]
 
-HELP = "list the named tasks"
+HELP = "list the named tasks and the planning methods"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -16,7 +16,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print each named task and its description."""
+    """Print each named task and each registered method with its description."""
     for name, desc in planner.list_tasks().items():
+        print(f"{name:<24} {desc}")
+    print("\nmethods (--method):")
+    for name, desc in planner.METHODS.items():
         print(f"{name:<24} {desc}")
     return 0

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import base64
 import binascii
+import itertools
 from typing import Annotated, Any
 
 import numpy as np
@@ -84,6 +85,10 @@ def _bad(message: str, field: str) -> InvalidRequestError:
     return InvalidRequestError(message, field=field)
 
 
+#: The Python types a JSON number decodes to (not bool, although it is an int).
+_NUMBERS = frozenset({int, float})
+
+
 def _is_number(x: Any) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool)
 
@@ -137,17 +142,27 @@ def _decode_nested(
     if len(obj) > max_rows:
         raise _bad(f"{field} has {len(obj)} rows; at most {max_rows} allowed", field)
     if ndim == 1:
-        if not all(_is_number(x) for x in obj):
-            raise _bad(f"{field} must be a list of numbers", field)
+        if not _NUMBERS.issuperset(map(type, obj)):  # one C-level pass; bool is not a number
+            i = next(i for i, x in enumerate(obj) if not _is_number(x))
+            raise _bad(
+                f"{field} must be a list of numbers ({field}[{i}] is a {type(obj[i]).__name__})",
+                field,
+            )
         return np.array(obj, dtype=np.float64).reshape(len(obj))
     width = len(obj[0]) if obj and isinstance(obj[0], list) else 0
     if width > max_cols:
         raise _bad(f"{field} has {width} columns; at most {max_cols} allowed", field)
-    for i, row in enumerate(obj):
-        if not isinstance(row, list) or len(row) != width:
-            raise _bad(f"{field}[{i}] must be a list of {width} numbers", f"{field}[{i}]")
-        if not all(_is_number(x) for x in row):
-            raise _bad(f"{field}[{i}] must be a list of numbers", f"{field}[{i}]")
+    fast = (
+        set(map(type, obj)) <= {list}
+        and set(map(len, obj)) <= {width}
+        and _NUMBERS.issuperset(map(type, itertools.chain.from_iterable(obj)))
+    )
+    if not fast:  # find the first bad row, for the message
+        for i, row in enumerate(obj):
+            if not isinstance(row, list) or len(row) != width:
+                raise _bad(f"{field}[{i}] must be a list of {width} numbers", f"{field}[{i}]")
+            if not all(_is_number(x) for x in row):
+                raise _bad(f"{field}[{i}] must be a list of numbers", f"{field}[{i}]")
     return np.array(obj, dtype=np.float64).reshape(len(obj), width)
 
 
