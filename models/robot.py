@@ -48,6 +48,24 @@ def rpy_to_matrix(rpy: Sequence[float]) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class HullShape:
+    """The hull's collision body, in the body frame (``[vehicle.collision]``).
+
+    Attributes
+    ----------
+    kind : {"ellipsoid", "box", "capsule"}
+    size : (3,) array [m]
+        Semi-axes (ellipsoid), half extents (box), or ``[half_length, radius, radius]``
+        (capsule along body x).
+    center : (3,) array [m]
+    """
+
+    kind: str
+    size: np.ndarray
+    center: np.ndarray
+
+
+@dataclass(frozen=True)
 class Vehicle:
     """The vehicle (floating base). All vectors in the body frame, about its origin.
 
@@ -69,6 +87,9 @@ class Vehicle:
         ``D_q`` [N s^2/m^2, N m s^2] (force ``-D_q * |nu| * nu``).
     semi_axes : (3,) array or None
         Ellipsoid semi-axes [m] if the shape was given (used for URDF/plots).
+    collision : HullShape or None
+        The hull's collision body if ``[vehicle.collision]`` gives one (else the
+        ``semi_axes`` ellipsoid is used, see :func:`models.geometry.hull_shape`).
     """
 
     mass: float
@@ -80,6 +101,7 @@ class Vehicle:
     linear_damping: np.ndarray
     quadratic_damping: np.ndarray
     semi_axes: np.ndarray | None = None
+    collision: HullShape | None = None
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from models._arrays import readonly as _frozen
 from models._fields import FieldReader
 from models.errors import RobotDescriptionError, UnknownNameError
 from models.hydrodynamics import ellipsoid_damping, ellipsoid_inertia, spheroid_added_mass
-from models.robot import Joint, Link, Robot, Thruster, Vehicle
+from models.robot import HullShape, Joint, Link, Robot, Thruster, Vehicle
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -209,6 +209,7 @@ def _parse_vehicle(r: FieldReader, rho: float) -> Vehicle:
         quad = ellipsoid_damping(semi_axes, drag_cd, rho)
     else:
         quad = np.zeros(6)
+    collision = _parse_collision(r.sub("collision"))
     r.reject_unknown()
     return Vehicle(
         mass=mass,
@@ -220,7 +221,27 @@ def _parse_vehicle(r: FieldReader, rho: float) -> Vehicle:
         linear_damping=_frozen(linear_damping),
         quadratic_damping=_frozen(quad),
         semi_axes=None if semi_axes is None else _frozen(semi_axes),
+        collision=collision,
     )
+
+
+def _parse_collision(c: FieldReader | None) -> HullShape | None:
+    """``[vehicle.collision]``: the hull's collision body (default: the shape's ellipsoid)."""
+    if c is None:
+        return None
+    kind = c.string("type", choices=["ellipsoid", "box", "capsule"])
+    if kind in ("ellipsoid", "box"):
+        key = "semi_axes" if kind == "ellipsoid" else "half_extents"
+        size = c.array(key, (3,), min=0.0)
+        if np.any(size <= 0):
+            c.fail(c.field(key), f"must be > 0 m, got {size.tolist()}")
+    else:
+        length = c.number("length", min=0.0, strict_min=True)
+        radius = c.number("radius", min=0.0, strict_min=True)
+        size = np.array([0.5 * length, radius, radius])
+    center = c.array("center", (3,), [0.0, 0.0, 0.0])
+    c.reject_unknown()
+    return HullShape(kind, _frozen(size), _frozen(center))
 
 
 def _matrix6(r: FieldReader, key: str, value: Any) -> np.ndarray:

@@ -49,6 +49,10 @@ class Plan:
         Figures of merit (see :func:`planner.metrics.plan_metrics`).
     ee_raw : (N+1, 3) or None
         The raw (unsmoothed) task path, for plots and error reports.
+    task_name : str
+    environment : dict
+        The environment the plan was made for (seabed, obstacles, clearance; the form of
+        :class:`planner.requests.Environment`), empty if none was given.
     """
 
     t: np.ndarray
@@ -66,6 +70,7 @@ class Plan:
     metrics: dict = field(default_factory=dict)
     ee_raw: np.ndarray | None = None
     task_name: str = ""
+    environment: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         for name in (*_ARRAYS, "ee_raw"):
@@ -104,6 +109,7 @@ class Plan:
             "faults": [list(f) for f in self.faults],
             "stats": self.stats,
             "metrics": self.metrics,
+            "environment": self.environment,
         }
 
     def save(self, path: str | os.PathLike) -> None:
@@ -157,6 +163,7 @@ class Plan:
             faults=tuple(tuple(f) for f in meta.get("faults", [])),
             stats=meta.get("stats", {}),
             metrics=meta.get("metrics", {}),
+            environment=meta.get("environment") or {},
         )
 
     def summary_rows(self) -> list[tuple[str, str]]:

@@ -1,0 +1,431 @@
+"""Collision geometry of a UVMS: the hull, the link capsules, and what they must stay clear of.
+
+Bodies
+------
+* **Hull**: the ``[vehicle.collision]`` body of the robot file (``type = "ellipsoid"``
+  with ``semi_axes``, ``"box"`` with ``half_extents``, ``"capsule"`` with ``length`` and
+  ``radius`` along body x; ``center`` [m] in the body frame), by default the
+  ``[vehicle.shape]`` ellipsoid. Without either, the hull is not checked.
+* **Links**: link ``i`` is the capsule of radius ``r_i`` around the segment from its joint
+  (frame origin) to ``L_i`` along the link frame's +x axis.
+
+Clearances (``clearance(q, env) >= 0`` is clear; every entry is a signed distance [m]
+minus what must be kept, so one vector serves the NLP's rows, the metrics and the
+``check`` query):
+
+* every link against the hull, at ``samples`` points along its axis (the first link's
+  points within ``2 r_1 + MOUNT_ALLOWANCE`` of its mount, which sits on the hull,
+  excepted);
+* non-adjacent links against each other;
+* the seabed plane ``n . x <= d`` (NED, ``n`` unit, "below" is ``n . x > d``): the hull's
+  support along ``n`` and both ends of every link;
+* obstacles: spheres, capsules (segment + radius) and boxes (centre, half extents,
+  yaw about NED z), each against the hull and every link.
+
+The environment travels as one numeric vector ``env`` (:class:`EnvironmentLayout`), so a
+new obstacle position never rebuilds a Function; unused slots are inactive (their rows
+read a large positive value).
+
+Distance functions (smooth where the NLP needs it)
+--------------------------------------------------
+* point to ellipsoid ``x^T A^-2 x = 1``: the exact distance outside (the root ``t`` of
+  ``sum (a_i p_i / (t + a_i^2))^2 = 1`` by Newton from ``t = 0``, which converges
+  monotonically because that function is convex and decreasing; Eberly, "Distance from a
+  point to an ellipse, an ellipsoid, or a hyperellipsoid", 2013), and inside the lower
+  bound ``(|A^-1 x| - 1) min(a)`` of the (negative) signed distance;
+* point to segment: the clamped projection;
+* convex body to box: the separating-axis gap along the box's face normals, combined by a
+  smooth maximum shifted down by its largest error (``log(6) / beta``), so it never
+  exceeds the true distance (it equals the exact distance when the closest feature of the
+  box is a face);
+* body support functions for the seabed: ellipsoid ``c . n + |A R^T n|``, box
+  ``c . n + sum h_i |R^T n|_i``, capsule ``max(ends . n) + r``.
+Samples along a segment check the clearance at those points; between two samples
+``s`` apart the true distance can be lower by at most ``s / 2`` (the distance is
+1-Lipschitz); ``clearance_report`` uses many more samples than the NLP.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from models.errors import InvalidRequestError
+from models.robot import HullShape, Robot
+from models.spatial import axis_rotation, rpy_matrix
+
+__all__ = [
+    "DEFAULT_SLOTS",
+    "CollisionModel",
+    "EnvironmentLayout",
+    "HullShape",
+    "hull_shape",
+]
+
+#: Newton steps of the point-ellipsoid distance (quadratic convergence after the first
+#: few; 24 reach 1e-12 m from 100 m away on the presets' hulls, see the tests).
+_NEWTON_STEPS = 24
+#: Sharpness [1/m] of the smooth maximum over a box's face normals.
+_BETA = 100.0
+#: Value of an inactive row [m] (large, but of the order of the workspace).
+_INACTIVE = 100.0
+_EPS = 1e-12
+
+#: Length [m] of the first link next to its mount that is not checked against the hull, on
+#: top of twice the link's radius (the mount sits on the hull surface).
+MOUNT_ALLOWANCE = 0.2
+#: Default obstacle slots (spheres, capsules, boxes) of an environment vector.
+DEFAULT_SLOTS = {"spheres": 4, "capsules": 2, "boxes": 2}
+
+
+def hull_shape(robot: Robot) -> HullShape:
+    """The robot's hull collision body (``robot.vehicle.collision``, else its ellipsoid)."""
+    col = getattr(robot.vehicle, "collision", None)
+    if col is not None:
+        return col
+    if robot.vehicle.semi_axes is not None:
+        return HullShape("ellipsoid", np.asarray(robot.vehicle.semi_axes, dtype=float), np.zeros(3))
+    return HullShape("none", np.zeros(3), np.zeros(3))
+
+
+@dataclass(frozen=True)
+class EnvironmentLayout:
+    """Where each number of an environment lives in the vector ``env``.
+
+    ``env = [clearance, seabed (active, n(3), d), spheres S x (active, c(3), R),
+    capsules C x (active, a(3), b(3), R), boxes B x (active, c(3), h(3), yaw)]``
+    (NED, metres, radians).
+    """
+
+    spheres: int = DEFAULT_SLOTS["spheres"]
+    capsules: int = DEFAULT_SLOTS["capsules"]
+    boxes: int = DEFAULT_SLOTS["boxes"]
+
+    SPHERE: int = 5
+    CAPSULE: int = 8
+    BOX: int = 8
+
+    @property
+    def size(self) -> int:
+        return (
+            1
+            + 5
+            + self.SPHERE * self.spheres
+            + self.CAPSULE * self.capsules
+            + (self.BOX * self.boxes)
+        )
+
+    def offsets(self) -> dict[str, int]:
+        o = 6
+        out = {"clearance": 0, "seabed": 1, "spheres": o}
+        o += self.SPHERE * self.spheres
+        out["capsules"] = o
+        o += self.CAPSULE * self.capsules
+        out["boxes"] = o
+        return out
+
+    def encode(self, environment: Mapping[str, Any] | None, default_clearance: float) -> np.ndarray:
+        """The vector of an environment dict (see :class:`planner.requests.Environment`
+        for the form): ``{"clearance", "seabed": {"depth"} | {"point", "normal"},
+        "obstacles": [{"sphere": {...}} | {"capsule": {...}} | {"box": {...}}]}``.
+
+        Raises
+        ------
+        InvalidRequestError
+            More obstacles of a kind than this layout has slots (``environment.obstacles``).
+        """
+        env = dict(environment or {})
+        v = np.zeros(self.size)
+        off = self.offsets()
+        clearance = env.get("clearance")
+        v[0] = default_clearance if clearance is None else float(clearance)
+        seabed = env.get("seabed")
+        if seabed:
+            if "depth" in seabed:
+                n, d = np.array([0.0, 0.0, 1.0]), float(seabed["depth"])
+            else:
+                n = np.asarray(seabed["normal"], dtype=float)
+                n = n / np.linalg.norm(n)
+                d = float(n @ np.asarray(seabed["point"], dtype=float))
+            v[1:6] = [1.0, *n, d]
+        counts = {"sphere": 0, "capsule": 0, "box": 0}
+        slots = {"sphere": self.spheres, "capsule": self.capsules, "box": self.boxes}
+        for i, item in enumerate(env.get("obstacles") or ()):
+            ((kind, body),) = item.items()
+            k = counts[kind]
+            if k >= slots[kind]:
+                raise InvalidRequestError(
+                    f"environment.obstacles[{i}]: more than {slots[kind]} {kind} obstacles; "
+                    f"this planner holds at most {slots[kind]}",
+                    field=f"environment.obstacles[{i}]",
+                )
+            counts[kind] += 1
+            if kind == "sphere":
+                o = off["spheres"] + self.SPHERE * k
+                v[o : o + 5] = [1.0, *body["center"], body["radius"]]
+            elif kind == "capsule":
+                o = off["capsules"] + self.CAPSULE * k
+                v[o : o + 8] = [1.0, *body["a"], *body["b"], body["radius"]]
+            else:
+                o = off["boxes"] + self.BOX * k
+                yaw = float(body.get("yaw", 0.0))
+                v[o : o + 8] = [1.0, *body["center"], *body["half_extents"], yaw]
+        return v
+
+
+# ----------------------------------------------------------------------- distances (SX)
+
+
+def _norm(v: Any) -> Any:
+    return ca.sqrt(ca.sumsqr(v) + _EPS**2) - _EPS
+
+
+def ellipsoid_distance(p: Any, a: np.ndarray) -> Any:
+    """Signed distance [m] of point ``p`` (hull frame, centred) to the ellipsoid ``a``."""
+    a = np.asarray(a, dtype=float)
+    a2 = ca.DM(a**2)
+    ap = ca.DM(a) * p
+    f = ca.sqrt(ca.sumsqr(p / ca.DM(a)) + _EPS**2)
+    t = ca.SX(0)
+    for _ in range(_NEWTON_STEPS):
+        u = ap / (t + a2)
+        F = ca.sumsqr(u) - 1
+        dF = -2 * ca.sum1(u * u / (t + a2))
+        t = ca.fmax(t - F / dF, 0)
+    y = a2 * p / (t + a2)
+    outside = _norm(p - y)
+    inside = (f - 1) * float(a.min())
+    return ca.if_else(f >= 1, outside, inside)
+
+
+def segment_distance(p: Any, a: Any, b: Any) -> Any:
+    """Distance [m] of point ``p`` to the segment ``a``-``b``."""
+    ab = b - a
+    s = ca.fmin(ca.fmax(ca.dot(p - a, ab) / (ca.sumsqr(ab) + _EPS), 0), 1)
+    return _norm(p - a - s * ab)
+
+
+def _softmax_lower(values: list[Any]) -> Any:
+    """A smooth maximum that never exceeds the true maximum (LSE minus its error bound)."""
+    x = ca.vertcat(*values)
+    m = ca.mmax(x)
+    return m + ca.log(ca.sum1(ca.exp(_BETA * (x - m)))) / _BETA - math.log(len(values)) / _BETA
+
+
+class CollisionModel:
+    """Clearances of one robot in an environment, as CasADi Functions.
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    samples
+        Points per link axis for the link checks (the NLP's rows; ``clearance_report``
+        uses ``fine_samples``).
+    layout
+        Obstacle slots of the environment vector.
+    fine_samples
+        Points per link for the reports and checks of finished plans.
+
+    Attributes
+    ----------
+    names : list of str
+        One label per clearance entry, e.g. ``"J1 link / hull"``, ``"hull / seabed"``,
+        ``"J3 link / sphere 0"``.
+    functions : dict of casadi.Function
+        ``clearance(q, env) -> (n_clear,)`` and ``clearance_fine(q, env)``.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        samples: int = 5,
+        layout: EnvironmentLayout | None = None,
+        fine_samples: int = 41,
+    ) -> None:
+        self.robot = robot
+        self.hull = hull_shape(robot)
+        self.layout = layout or EnvironmentLayout()
+        q = ca.SX.sym("q", robot.n_dof)
+        env = ca.SX.sym("env", self.layout.size)
+        rows, names = self._rows(q, env, samples)
+        fine, fine_names = self._rows(q, env, fine_samples)
+        self.names = names
+        self.fine_names = fine_names
+        self.functions = {
+            "clearance": ca.Function(
+                "clearance", [q, env], [ca.vertcat(*rows)], ["q", "env"], ["d"]
+            ),
+            "clearance_fine": ca.Function(
+                "clearance_fine", [q, env], [ca.vertcat(*fine)], ["q", "env"], ["d"]
+            ),
+        }
+
+    # ------------------------------------------------------------------ kinematics
+    def _frames(self, q: Any) -> tuple[Any, Any, list[tuple[Any, Any]]]:
+        """``(R_ned_body, p_ned_body, [(a, b) NED ends of every link axis])``."""
+        R_nb = rpy_matrix(q[3], q[4], q[5])
+        R, p = R_nb, q[0:3]
+        links = []
+        for i, j in enumerate(self.robot.joints):
+            p = p + ca.mtimes(R, ca.DM(np.asarray(j.origin_xyz, dtype=float)))
+            R = ca.mtimes(R, ca.mtimes(ca.DM(j.R_parent_to_joint), axis_rotation(j.axis, q[6 + i])))
+            tip = p + ca.mtimes(R, ca.DM([j.link.length, 0.0, 0.0]))
+            links.append((p, tip))
+        return R_nb, q[0:3], links
+
+    # ------------------------------------------------------------------ hull
+    def _hull_point(self, x_ned: Any, R_nb: Any, p_nb: Any) -> Any:
+        """Signed distance [m] of a NED point to the hull."""
+        h = self.hull
+        x = ca.mtimes(R_nb.T, x_ned - p_nb) - ca.DM(h.center)
+        if h.kind == "ellipsoid":
+            return ellipsoid_distance(x, h.size)
+        if h.kind == "capsule":
+            half, r = float(h.size[0]), float(h.size[1])
+            return segment_distance(x, ca.DM([-half, 0, 0]), ca.DM([half, 0, 0])) - r
+        # box: exact signed distance (outside: norm of the excess; inside: largest excess)
+        e = ca.fabs(x) - ca.DM(h.size)
+        return _norm(ca.fmax(e, 0)) + ca.fmin(ca.mmax(e), 0)
+
+    def _hull_support(self, n: Any, R_nb: Any, p_nb: Any) -> Any:
+        """``max_{x in hull} n . x`` for a NED unit vector ``n``."""
+        h = self.hull
+        c = p_nb + ca.mtimes(R_nb, ca.DM(h.center))
+        nb = ca.mtimes(R_nb.T, n)
+        if h.kind == "ellipsoid":
+            return ca.dot(c, n) + _norm(ca.DM(h.size) * nb)
+        if h.kind == "capsule":
+            half, r = float(h.size[0]), float(h.size[1])
+            return ca.dot(c, n) + half * ca.fabs(nb[0]) + r
+        return ca.dot(c, n) + ca.dot(ca.DM(h.size), ca.fabs(nb))
+
+    # ------------------------------------------------------------------ rows
+    def _rows(self, q: Any, env: Any, samples: int) -> tuple[list[Any], list[str]]:
+        robot, lay = self.robot, self.layout
+        off = lay.offsets()
+        R_nb, p_nb, links = self._frames(q)
+        clearance = env[0]
+        radii = [j.link.radius for j in robot.joints]
+        names_j = [j.name for j in robot.joints]
+        rows: list[Any] = []
+        names: list[str] = []
+        s_all = np.linspace(0.0, 1.0, samples)
+        hull = self.hull.kind != "none"
+
+        def points(i: int, s: np.ndarray) -> list[Any]:
+            a, b = links[i]
+            return [a + float(si) * (b - a) for si in s]
+
+        # links against the hull
+        if hull:
+            for i in range(len(links)):
+                s = s_all
+                if i == 0:  # the part next to the mount, which sits on the hull
+                    keep = (2.0 * radii[0] + MOUNT_ALLOWANCE) / robot.joints[0].link.length
+                    s = s_all[s_all >= min(keep, 1.0)]
+                for x in points(i, s):
+                    rows.append(self._hull_point(x, R_nb, p_nb) - radii[i] - clearance)
+                    names.append(f"{names_j[i]} link / hull")
+        # non-adjacent links
+        for i in range(len(links)):
+            for j in range(i + 2, len(links)):
+                a, b = links[j]
+                for x in points(i, s_all):
+                    rows.append(segment_distance(x, a, b) - radii[i] - radii[j] - clearance)
+                    names.append(f"{names_j[i]} link / {names_j[j]} link")
+        # seabed: n . x <= d for every body
+        o = off["seabed"]
+        active, n, d = env[o], env[o + 1 : o + 4], env[o + 4]
+        bodies = []
+        if hull:
+            bodies.append(("hull", self._hull_support(n, R_nb, p_nb)))
+        for i, (a, b) in enumerate(links):
+            bodies.append((f"{names_j[i]} link", ca.dot(a, n) + radii[i]))
+            bodies.append((f"{names_j[i]} link", ca.dot(b, n) + radii[i]))
+        for name, support in bodies:
+            rows.append(ca.if_else(active > 0.5, d - support - clearance, _INACTIVE))
+            names.append(f"{name} / seabed")
+        # obstacles
+        for k in range(lay.spheres):
+            o = off["spheres"] + lay.SPHERE * k
+            on, c, R = env[o], env[o + 1 : o + 4], env[o + 4]
+            if hull:
+                rows.append(
+                    ca.if_else(on > 0.5, self._hull_point(c, R_nb, p_nb) - R - clearance, _INACTIVE)
+                )
+                names.append(f"hull / sphere {k}")
+            for i, (a, b) in enumerate(links):
+                gap = segment_distance(c, a, b) - radii[i] - R - clearance
+                rows.append(ca.if_else(on > 0.5, gap, _INACTIVE))
+                names.append(f"{names_j[i]} link / sphere {k}")
+        for k in range(lay.capsules):
+            o = off["capsules"] + lay.CAPSULE * k
+            on, ca_, cb, R = env[o], env[o + 1 : o + 4], env[o + 4 : o + 7], env[o + 7]
+            if hull:
+                for s in s_all:
+                    x = ca_ + float(s) * (cb - ca_)
+                    gap = self._hull_point(x, R_nb, p_nb) - R - clearance
+                    rows.append(ca.if_else(on > 0.5, gap, _INACTIVE))
+                    names.append(f"hull / capsule {k}")
+            for i in range(len(links)):
+                for x in points(i, s_all):
+                    gap = segment_distance(x, ca_, cb) - radii[i] - R - clearance
+                    rows.append(ca.if_else(on > 0.5, gap, _INACTIVE))
+                    names.append(f"{names_j[i]} link / capsule {k}")
+        for k in range(lay.boxes):
+            o = off["boxes"] + lay.BOX * k
+            on, c, hh, yaw = env[o], env[o + 1 : o + 4], env[o + 4 : o + 7], env[o + 7]
+            Rb = rpy_matrix(0, 0, yaw)
+            normals = [s * Rb[:, i] for i in range(3) for s in (1, -1)]
+            extents = [hh[i] for i in range(3) for _ in (1, -1)]
+            bodies = []
+            if hull:
+                bodies.append(("hull", lambda u: -self._hull_support(-u, R_nb, p_nb)))
+            for i, (a, b) in enumerate(links):
+                bodies.append(
+                    (
+                        f"{names_j[i]} link",
+                        lambda u, a=a, b=b, r=radii[i]: ca.fmin(ca.dot(a, u), ca.dot(b, u)) - r,
+                    )
+                )
+            for name, lowest in bodies:
+                # gap along u: the body's lowest extent along u minus the box's highest
+                gaps = [lowest(u) - ca.dot(c, u) - e for u, e in zip(normals, extents)]
+                rows.append(ca.if_else(on > 0.5, _softmax_lower(gaps) - clearance, _INACTIVE))
+                names.append(f"{name} / box {k}")
+        return rows, names
+
+    # ------------------------------------------------------------------ numpy surface
+    @property
+    def n_rows(self) -> int:
+        """Number of clearance entries of the NLP's function."""
+        return len(self.names)
+
+    def clearance(self, q: np.ndarray, env: np.ndarray, fine: bool = True) -> np.ndarray:
+        """Clearances [m] at ``q`` (6+n,) or (K, 6+n) -> (n_rows,) or (K, n_rows)."""
+        fn = self.functions["clearance_fine" if fine else "clearance"]
+        q = np.asarray(q, dtype=float)
+        if q.ndim == 1:
+            return np.asarray(fn(q, env)).ravel()
+        return np.asarray(
+            fn.map(q.shape[0])(q.T, np.repeat(np.asarray(env)[:, None], q.shape[0], 1))
+        ).T
+
+    def report(self, t: np.ndarray, q: np.ndarray, env: np.ndarray) -> list[dict[str, Any]]:
+        """Per checked pair (fine samples): ``{"pair", "min_clearance" [m], "time" [s]}``
+        of its smallest clearance over the trajectory, worst first."""
+        d = self.clearance(q, env, fine=True)  # (K, rows)
+        out: dict[str, dict[str, Any]] = {}
+        for j, name in enumerate(self.fine_names):
+            k = int(np.argmin(d[:, j]))
+            value = float(d[k, j])
+            if name not in out or value < out[name]["min_clearance"]:
+                out[name] = {"pair": name, "min_clearance": value, "time": float(t[k])}
+        rows = [r for r in out.values() if r["min_clearance"] < _INACTIVE / 2]
+        return sorted(rows, key=lambda r: r["min_clearance"])

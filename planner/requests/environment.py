@@ -1,0 +1,135 @@
+"""The environment of a request: a seabed, obstacles and the clearance to keep.
+
+``{"seabed": {"depth": 8.0}, "obstacles": [{"sphere": {"center": [3, 0, 5], "radius":
+0.3}}], "clearance": 0.1}``; all positions NED [m] (x north, y east, z down), the same
+frame as the task and the start state.
+
+* ``seabed``: ``{"depth": d}`` (the horizontal plane ``z = d``; bodies stay above it,
+  ``z <= d``) or ``{"point": [x, y, z], "normal": [nx, ny, nz]}`` (``normal`` points into
+  the seabed, e.g. ``[0, 0, 1]`` for a flat one; bodies stay on the side
+  ``normal . (x - point) <= 0``).
+* ``obstacles``: spheres ``{"center", "radius"}``, capsules ``{"a", "b", "radius"}`` (the
+  segment a-b inflated by the radius), boxes ``{"center", "half_extents", "yaw"}`` (yaw
+  [rad] about NED z).
+* ``clearance`` [m]: what the hull and every link keep from the seabed, the obstacles,
+  the hull (links) and each other (non-adjacent links); default 0.05 m.
+
+The vehicle's hull and every link are checked (:mod:`models.geometry`); ``udmp-nlp``
+keeps them clear as constraints, the closed forms report what they hit.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, ClassVar
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from models.declared import HERE, Declared, Float, custom_error
+
+__all__ = [
+    "DEFAULT_CLEARANCE",
+    "MAX_OBSTACLES",
+    "BoxObstacle",
+    "CapsuleObstacle",
+    "Environment",
+    "Obstacle",
+    "Seabed",
+    "SphereObstacle",
+]
+
+#: Clearance [m] kept when a request gives none.
+DEFAULT_CLEARANCE = 0.05
+#: Most obstacles of each kind in one request.
+MAX_OBSTACLES = {"sphere": 8, "capsule": 4, "box": 4}
+
+#: A NED coordinate [m]: within 100 km of the origin.
+Coordinate = Annotated[Float, Field(ge=-1e5, le=1e5)]
+Position = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
+Size = Annotated[Float, Field(gt=0.0, le=1e3)]
+
+
+class Seabed(Declared):
+    """A plane the bodies stay above: ``depth`` [m], or ``point`` and ``normal``."""
+
+    depth: Annotated[Float, Field(ge=-1.1e4, le=1.1e4, description="z of the plane [m]")] = None
+    point: Position = None
+    normal: Annotated[list[Float], Field(min_length=3, max_length=3)] = None
+
+    @model_validator(mode="after")
+    def _one_form(self) -> Seabed:
+        plane = self.point is not None or self.normal is not None
+        if (self.depth is not None) == plane:
+            raise custom_error(f"{HERE} must give either depth, or point and normal")
+        if plane:
+            if self.point is None or self.normal is None:
+                raise custom_error(f"{HERE} needs both point and normal")
+            if float(np.linalg.norm(self.normal)) < 1e-9:
+                raise custom_error(f"{HERE}.normal must be non-zero", ".normal")
+        return self
+
+
+class SphereObstacle(Declared):
+    center: Position
+    radius: Size
+
+
+class CapsuleObstacle(Declared):
+    a: Position
+    b: Position
+    radius: Size
+
+
+class BoxObstacle(Declared):
+    center: Position
+    half_extents: Annotated[list[Size], Field(min_length=3, max_length=3)]
+    yaw: Annotated[Float, Field(ge=-2 * np.pi, le=2 * np.pi, description="[rad]")] = 0.0
+
+
+class Obstacle(Declared):
+    """Exactly one of ``sphere``, ``capsule``, ``box``."""
+
+    sphere: SphereObstacle = None
+    capsule: CapsuleObstacle = None
+    box: BoxObstacle = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _one_kind(cls, data: Any) -> Any:
+        if isinstance(data, dict) and sum(k in data for k in ("sphere", "capsule", "box")) != 1:
+            raise custom_error(f"{HERE} must have exactly one of 'sphere', 'capsule', 'box'")
+        return data
+
+    @property
+    def kind(self) -> str:
+        return next(k for k in ("sphere", "capsule", "box") if getattr(self, k) is not None)
+
+
+class Environment(Declared):
+    """Seabed, obstacles and clearance of a request (NED, metres)."""
+
+    where: ClassVar[str] = "environment"
+
+    seabed: Seabed = None
+    obstacles: Annotated[list[Obstacle], Field(max_length=sum(MAX_OBSTACLES.values()))] = Field(
+        default_factory=list
+    )
+    clearance: Annotated[Float, Field(ge=0.0, le=10.0, description="[m]")] = DEFAULT_CLEARANCE
+
+    @model_validator(mode="after")
+    def _counts(self) -> Environment:
+        for kind, most in MAX_OBSTACLES.items():
+            n = sum(o.kind == kind for o in self.obstacles)
+            if n > most:
+                raise custom_error(
+                    f"{HERE}.obstacles holds {n} {kind} obstacles; at most {most}", ".obstacles"
+                )
+        return self
+
+    def counts(self) -> dict[str, int]:
+        """Obstacles per kind."""
+        return {k: sum(o.kind == k for o in self.obstacles) for k in MAX_OBSTACLES}
+
+    def as_dict(self) -> dict[str, Any]:
+        """The plain dict (what :meth:`models.geometry.EnvironmentLayout.encode` reads)."""
+        return self.model_dump(exclude_none=True)
