@@ -190,6 +190,7 @@ class Robot:
     water_density: float = 1025.0
     gravity: float = 9.81
     source: str = ""
+    _file_limits: np.ndarray | None = field(default=None, repr=False, compare=False)
     _derived: dict = field(default_factory=dict, repr=False, compare=False)
 
     # -- sizes and names --------------------------------------------------------------
@@ -295,7 +296,20 @@ class Robot:
         joints = tuple(
             replace(j, torque_limits=_frozen(new[pt + i])) for i, j in enumerate(self.joints)
         )
-        return replace(self, thrusters=thrusters, joints=joints, _derived={})
+        return replace(
+            self,
+            thrusters=thrusters,
+            joints=joints,
+            _file_limits=self.file_actuator_limits,
+            _derived={},
+        )
+
+    @property
+    def file_actuator_limits(self) -> np.ndarray:
+        """(p, 2) the actuator limits of the robot file, before any
+        :meth:`with_actuator_limits` override (what scalings that must not depend on a
+        request's limits use)."""
+        return self._file_limits if self._file_limits is not None else self.actuator_limits
 
     # -- exports ----------------------------------------------------------------------
     def to_urdf(self) -> str:
@@ -304,11 +318,14 @@ class Robot:
 
         return robot_to_urdf(self)
 
-    def fingerprint(self) -> str:
-        """A stable hash of every number of the description (cache key)."""
+    def fingerprint(self, actuator_limits: bool = True) -> str:
+        """A stable hash of every number of the description (cache key); without the
+        actuator limits (thrust and joint torque limits) when ``actuator_limits`` is False,
+        for what only ever takes them as numbers."""
         import hashlib
 
         h = hashlib.sha256()
+        skip = set() if actuator_limits else {(Thruster, "limits"), (Joint, "torque_limits")}
 
         def feed(obj: Any) -> None:
             if isinstance(obj, np.ndarray):
@@ -319,7 +336,8 @@ class Robot:
             elif hasattr(obj, "__dataclass_fields__"):
                 for name in obj.__dataclass_fields__:
                     if not name.startswith("_") and name != "source":
-                        feed(getattr(obj, name))
+                        if (type(obj), name) not in skip:
+                            feed(getattr(obj, name))
             else:
                 h.update(repr(obj).encode())
 

@@ -14,7 +14,7 @@ from planner.finish import finish
 from planner.methods.context import Deadline, PlanningContext
 from planner.methods.registry import get_method
 from planner.plan_result import Plan
-from planner.requests import PlanRequest, StartState
+from planner.requests import Environment, PlanRequest, StartState
 from planner.tasks import Task, load_task
 
 __all__ = ["plan", "plan_request", "resolve_start_state"]
@@ -74,6 +74,7 @@ def plan(
     actuator_limits: Any = None,
     time_budget: float | None = None,
     dynamics: Dynamics | None = None,
+    environment: Any = None,
 ) -> Plan:
     """Plan a motion of ``robot`` that makes the end-effector follow ``task``.
 
@@ -100,6 +101,19 @@ def plan(
         Wall-time budget [s]; :class:`models.errors.PlanningTimeout` past it.
     dynamics
         A prebuilt :class:`models.Dynamics` for this robot (saves the build).
+    environment
+        Seabed, obstacles and clearance (:class:`planner.requests.Environment` or its dict:
+        ``{"seabed": {"depth": 8.0}, "obstacles": [{"sphere": {"center": [...], "radius":
+        0.3}}], "clearance": 0.1}``, NED [m]). ``udmp-nlp`` keeps the hull and every link
+        clear of them, of the hull and of each other; every method's ``stats`` report
+        what a plan hits (``feasible``, ``violations``).
+
+    Returns
+    -------
+    Plan
+        ``plan.stats["status"]`` is ``"ok"`` only for a plan inside every limit and clear
+        of every body; otherwise ``"violations"`` (the closed forms do not clip) with
+        ``stats["violations"]`` listing what and when.
     """
     deadline = Deadline(time_budget)
     if isinstance(robot, str):
@@ -110,6 +124,7 @@ def plan(
     if not isinstance(task, Task):
         task = load_task(task)
     opts = chosen.options(options)
+    env = Environment.parse(environment, "environment")
     faults = robot.normalize_faults(faults)
     q0, w0 = resolve_start_state(robot, start_state)
     dyn = dynamics if dynamics is not None else Dynamics(robot)
@@ -121,7 +136,7 @@ def plan(
             f"{len(t) - 1} interval(s); a plan needs >= 0.1 s and >= 2 intervals",
             field="task.duration",
         )
-    ctx = PlanningContext(robot, dyn, anchored, t, q0, w0, faults, deadline)
+    ctx = PlanningContext(robot, dyn, anchored, t, q0, w0, faults, deadline, env)
     result = chosen.plan(ctx, opts)
     deadline.check(f"by method {method!r}")
     return finish(ctx, method, result)
@@ -160,4 +175,5 @@ def plan_request(
         actuator_limits=request.actuator_limits,
         time_budget=request.allowed_planning_time if time_budget is None else time_budget,
         dynamics=dynamics,
+        environment=request.environment,
     )

@@ -10,6 +10,7 @@ from planner.methods.base import MethodResult
 from planner.methods.context import PlanningContext
 from planner.metrics import plan_metrics
 from planner.plan_result import Plan
+from planner.violations import plan_violations
 
 __all__ = ["finish"]
 
@@ -19,7 +20,10 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
 
     ``ee`` is the forward kinematics of ``result.q``, ``ee_ref`` the task at ``result.t``
     (which may be the method's own grid), ``stats["solve_time"]`` the time since the
-    planning started [s].
+    planning started [s]. ``stats["feasible"]`` is True when the plan violates nothing
+    (:func:`planner.violations.plan_violations`: thrust, joint limits, collisions); then
+    ``stats["status"]`` is ``"ok"``, else ``"violations"`` with ``stats["violations"]``
+    saying what and when.
     """
     robot, dyn, task, t = ctx.robot, ctx.dynamics, ctx.task, result.t
     ee = np.asarray(dyn.ee_position(result.q))
@@ -43,7 +47,18 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
         metrics["reference_error_max"] = float(
             np.linalg.norm(ee - result.reference.position(t), axis=1).max()
         )
-    stats = {"status": "ok", **result.stats, "solve_time": ctx.deadline.elapsed()}
+    violations, safety = plan_violations(robot, t, result.q, result.F, ctx.environment)
+    metrics.update(safety)
+    stats = dict(result.stats)
+    if "status" in stats and stats["status"] != "ok":
+        stats["solver_status"] = stats["status"]  # e.g. IPOPT's return status
+    stats = {
+        **stats,
+        "status": "ok" if not violations else "violations",
+        "feasible": not violations,
+        "violations": violations,
+        "solve_time": ctx.deadline.elapsed(),
+    }
     return Plan(
         t=t,
         q=result.q,
@@ -60,6 +75,7 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
         stats=_jsonable(stats),
         metrics=metrics,
         ee_raw=ee_raw,
+        environment=ctx.environment.as_dict(),
     )
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from models._arrays import readonly as _ro
 from models.errors import PlanFileError
 
-__all__ = ["PLAN_FORMAT", "Plan"]
+__all__ = ["PLAN_FORMAT", "Plan", "describe_violation"]
 
 PLAN_FORMAT = "uvms-planner/plan/1"
 _ARRAYS = ("t", "q", "w", "w_dot", "F", "ee", "ee_ref")
@@ -176,10 +176,18 @@ class Plan:
             ("status", str(self.stats.get("status", "?"))),
             ("plan time", f"{self.stats.get('solve_time', float('nan')):.3f} s"),
         ]
+        if self.metrics.get("min_clearance") is not None:
+            rows.append(
+                (
+                    "closest approach",
+                    f"{m['min_clearance']:.4g} m beyond the clearance ({m.get('closest_pair')})",
+                )
+            )
         for key, label, unit in (
             ("ee_error_max", "task error max", "m"),
             ("ee_error_rms", "task error RMS", "m"),
             ("thrust_peak_ratio_max", "peak |F| / limit (worst)", ""),
+            ("yaw_range", "yaw range", "rad"),
             ("time_over_limits", "time over limits (any)", "s"),
             ("effort_integral", "integral of |F|^2", "N^2 s"),
             ("drag_norm_integral", "integral of |D w|", "N s"),
@@ -190,7 +198,27 @@ class Plan:
         over = m.get("actuators_over_limits")
         if over:
             rows.append(("over limits", ", ".join(over)))
+        for v in self.stats.get("violations") or ():
+            rows.append(("VIOLATION", describe_violation(v)))
         return rows
+
+
+def describe_violation(v: dict[str, Any]) -> str:
+    """One line for an entry of ``stats["violations"]``."""
+    kind = v.get("kind")
+    if kind == "thrust":
+        return (
+            f"{v['actuator']} needs {v['peak_ratio']:.3g} x its limit at t = {v['time']:.2f} s "
+            f"({v['time_over']:.2f} s over)"
+        )
+    if kind == "joint_limit":
+        return f"{v['joint']} {v['excess']:.3g} rad past its limit at t = {v['time']:.2f} s"
+    if kind == "collision":
+        return (
+            f"collision {v['pair']}: {-v['clearance']:.3g} m inside the {v['required']:.3g} m "
+            f"clearance at t = {v['time']:.2f} s"
+        )
+    return str(v)
 
 
 def _json_default(obj: Any) -> Any:

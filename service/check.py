@@ -30,6 +30,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models.errors import InvalidRequestError
+from planner.requests.environment import Environment
+from planner.violations import CLEARANCE_TOL, clearance_report
 from problems.allocation.closed_form import allocate_closed_form
 
 __all__ = ["check_reference"]
@@ -81,8 +83,10 @@ def check_reference(
     actuator_limits: Any = None,
     *,
     dynamics: Any = None,
+    environment: Any = None,
 ) -> dict[str, Any]:
-    """Required generalised forces and actuator thrust of a joint reference.
+    """Required generalised forces and actuator thrust of a joint reference, and the
+    collisions of its hull and links (with each other, the seabed, the obstacles).
 
     Parameters
     ----------
@@ -102,6 +106,10 @@ def check_reference(
         Limit overrides: (p, 2) array or ``{name: [min, max]}`` [N or N m].
     dynamics
         A ``models.Dynamics(robot)`` to reuse (built here if None).
+    environment
+        Seabed, obstacles and clearance (:class:`planner.requests.Environment` or its
+        dict); the self-collisions (links against the hull and each other) are always
+        checked.
 
     Returns
     -------
@@ -115,7 +123,10 @@ def check_reference(
         [N or N m], ``peak_time`` [s], ``ratio`` (largest usage ratio, > 1 over the
         limit), ``time_over_limit`` [s];
         ``unmet_peak`` (largest ``|tau - E F|``) [N, N m], ``unmet_time`` [s];
-        ``tau`` (K, 6+n), ``F`` (K, p), ``unmet`` (K, 6+n) arrays.
+        ``tau`` (K, 6+n), ``F`` (K, p), ``unmet`` (K, 6+n) arrays;
+        ``collisions``: per checked pair ``pair``, ``min_clearance`` [m] (< 0: inside
+        the clearance), ``time`` [s], worst first; ``collision_free`` (bool); and
+        ``feasible`` is False when a pair collides.
 
     Raises
     ------
@@ -200,8 +211,13 @@ def check_reference(
                     feasible = False
                     break
 
+    env = Environment.parse(environment, "environment")
+    clear = clearance_report(robot, t, arrays["q"], env)
+    collision_free = all(r["min_clearance"] >= -CLEARANCE_TOL for r in clear)
     return {
-        "feasible": bool(feasible),
+        "feasible": bool(feasible) and collision_free,
+        "collision_free": collision_free,
+        "collisions": clear,
         "min_norm_within_limits": bool(min_norm_ok),
         "bounded_check": bounded,
         "allocation": "weighted-pseudoinverse (capacity-normalised)",

@@ -320,6 +320,7 @@ class RequestProcessor:
             faults=req.fault_pairs(),
             actuator_limits=req.actuator_limits,
             dynamics=dynamics,
+            environment=req.environment,
         )
         done = time.monotonic()
         body: dict[str, Any] = {"schema": wire.CHECK_REPLY, "id": req.id, "robot": robot.name}

@@ -131,6 +131,12 @@ class ActuatorCheck(_Reply):
     time_over_limit: Seconds
 
 
+class PairClearance(_Reply):
+    pair: str = Field(description='e.g. "J1 link / hull", "hull / sphere 0"')
+    min_clearance: float = Field(description="smallest distance minus the clearance [m]")
+    time: float = Field(description="when [s]")
+
+
 class CheckReply(_Reply):
     """Required thrust per actuator against its limits."""
 
@@ -141,7 +147,9 @@ class CheckReply(_Reply):
     schema_: _schema_const("uvms-planner/check-reply/1")
     id: str | None
     robot: str
-    feasible: bool
+    feasible: bool = Field(description="within the thrust limits and collision-free")
+    collision_free: bool
+    collisions: list[PairClearance] = Field(description="per checked pair, worst first")
     min_norm_within_limits: bool
     bounded_check: Literal["qp", "none", "not-needed"]
     allocation: str

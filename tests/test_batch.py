@@ -251,7 +251,9 @@ def test_fault_pairs_authority_matches_allocation_rank(tmp_path: Path) -> None:
     jobs = fault_pairs.fault_pairs_jobs(task=SHORT_SQUARE, method="pseudoinverse")
     assert len(jobs) == 1 + 8 + 28
     result = batch.run_jobs(jobs, tmp_path, workers=2, progress=False)
-    assert result.n_failed == 0
+    # the closed forms refuse, as the NLP does, the fault sets that lose authority (12)
+    failed = [r for r in result.records if not r.ok]
+    assert len(failed) == 12 and all(r.error["code"] == "infeasible" for r in failed)
     rows = {r.id: r for r in fault_pairs.fault_pairs_table(tmp_path)}
     assert rows["fp-none"].effort_ratio == 1.0 and rows["fp-none"].authority
     E = np.asarray(robot.allocation_matrix)  # (6+n, p)

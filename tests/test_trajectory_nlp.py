@@ -9,6 +9,7 @@ cache in a temporary folder.
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -312,8 +313,8 @@ def test_bounds_too_tight_give_a_diagnosis_not_a_hang(paper_robot, nlp, request_
             d["ee_ref"],
             d["q0"],
             masks=d["masks"],
-            limits=lim,
-            settings=NLPSettings(max_iter=150),
+            limits=lim,  # these are the limits themselves: no reserve below them
+            settings=NLPSettings(max_iter=150, thrust_reserve=0.0, heading_band=math.inf),
         )
     assert time.perf_counter() - t0 < 30.0
     msg = str(exc.value)

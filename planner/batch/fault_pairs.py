@@ -18,10 +18,11 @@ interval (``thruster_time_over_limits == 0`` s, equivalently
 judged on the unclipped feedforward. A failed job (e.g. the closed-form resolution
 diverged) is not feasible.
 
-With ``--method udmp-nlp`` (and a task with a smooth start, e.g. the ramped square) the
-plans are inside the limits by construction wherever the NLP converges: on paper-uvms 16
-of the 28 pairs are feasible (every pair across the horizontal and vertical groups); the
-12 pairs within one group lose authority and are refused before solving.
+Every method refuses (``infeasible``, before solving) the fault sets whose healthy
+thrusters lose authority in some direction: on paper-uvms the 12 pairs within one group
+(horizontal T1-T4 or vertical T5-T8). With ``--method udmp-nlp`` (and a task with a
+smooth start, e.g. the ramped square) the other plans are inside the limits by
+construction wherever the NLP converges: 16 of the 28 pairs are feasible.
 
 Because a plan of the healthy robot may already exceed the limits (the default
 ``square`` does with the closed-form methods: peak ``|F|/limit`` about 9), the table also

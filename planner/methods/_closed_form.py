@@ -48,6 +48,8 @@ from planner.methods.base import MethodResult
 from planner.methods.context import Deadline, PlanningContext
 from planner.requests.options import ClosedFormOptions
 from problems.allocation.closed_form import weighted_pseudoinverse
+from problems.trajectory import interval_masks
+from problems.trajectory.diagnosis import check_authority
 
 __all__ = [
     "DragGradient",
@@ -255,6 +257,30 @@ def udmp_weights(
     return w1, w2, winv_all, modal
 
 
+#: A resolution whose end-effector error exceeds this many times the task's size (plus
+#: 1 m) has diverged: it is not a plan.
+_DIVERGENCE_FACTOR = 10.0
+
+
+def _check_divergence(traj: JointTrajectory) -> None:
+    """Raise :class:`~models.errors.SolverError` naming the time the resolution diverged:
+    non-finite numbers, or an end-effector error far beyond the task's size."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        err = np.linalg.norm(traj.ee - traj.ee_ref, axis=1)
+    size = float(np.max(np.linalg.norm(traj.ee_ref - traj.ee_ref[0], axis=1))) + 1.0
+    bad = ~np.isfinite(err) | (err > _DIVERGENCE_FACTOR * size)
+    for name in ("q", "w", "w_dot"):
+        bad |= ~np.all(np.isfinite(getattr(traj, name)), axis=1)
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise SolverError(
+            f"the closed-form resolution diverged at t = {traj.t[k]:.3f} s (end-effector "
+            f"error {err[k]:.4g} m against a task of {size - 1.0:.4g} m): the task is too "
+            "fast for this robot and method (try a longer period, or udmp-nlp)",
+            field="task",
+        )
+
+
 def closed_form_result(
     ctx: PlanningContext,
     opts: ClosedFormOptions,
@@ -270,6 +296,8 @@ def closed_form_result(
     eq. (29) (with the saturation weights of eqs. 33-35 when ``opts.saturation_weights``).
     """
     dyn = ctx.dynamics
+    # the same authority check as the NLP: faults that leave a direction uncontrollable
+    check_authority(ctx.robot, interval_masks(ctx.robot, ctx.faults, ctx.t), ctx.t)
     drag = DragGradient(dyn, opts.drag_scale) if opts.drag_gain > 0 else None
     traj = resolve_closed_form(
         ctx.robot,
@@ -286,6 +314,7 @@ def closed_form_result(
         ctx.deadline,
     )
     ctx.deadline.check("after the closed-form resolution")
+    _check_divergence(traj)
     ff = feedforward_forces(
         ctx.robot,
         dyn,

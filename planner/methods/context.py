@@ -11,6 +11,7 @@ import numpy as np
 from models.dynamics import Dynamics
 from models.errors import InvalidRequestError, PlanningTimeout
 from models.robot import Robot
+from planner.requests.environment import Environment
 from planner.tasks import Task
 
 __all__ = ["Deadline", "PlanningContext"]
@@ -86,6 +87,8 @@ class PlanningContext:
         ``((actuator index, time [s]), ...)``.
     deadline
         The planning budget.
+    environment
+        Seabed, obstacles and clearance (:class:`planner.requests.Environment`).
     """
 
     robot: Robot
@@ -96,6 +99,7 @@ class PlanningContext:
     w0: np.ndarray
     faults: tuple[tuple[int, float], ...] = ()
     deadline: Deadline = field(default_factory=lambda: Deadline(None))
+    environment: Environment = field(default_factory=Environment)
 
     def on_grid(self, t: np.ndarray, task: Task | None = None) -> PlanningContext:
         """The same problem on another grid (and optionally another task object)."""

@@ -18,8 +18,10 @@ from planner.methods.base import MethodResult, PlanningMethod
 from planner.methods.context import PlanningContext
 from planner.methods.pseudoinverse import Pseudoinverse
 from planner.methods.udmp_closed_form import UDMPClosedForm
+from planner.requests.environment import Environment
 from planner.requests.options import NLPMethodOptions
 from planner.tasks import Task
+from problems.trajectory.options import NLPOptions
 
 __all__ = ["UDMPNLP"]
 
@@ -55,7 +57,7 @@ class UDMPNLP(PlanningMethod):
             guesser = _GUESSES[options.initial_guess]
             grid = ctx.on_grid(t, _on_grid(task, N))
             warm = guesser.plan(grid, guesser.options(None))
-        nlp = TrajectoryNLP.build(robot, N, options.build)
+        nlp = TrajectoryNLP.build(robot, N, _build_options(options.build, ctx.environment))
         ctx.deadline.check(f"before the NLP solve (build {nlp.build_time:.3g} s)")
         try:
             res = nlp.solve(
@@ -69,6 +71,7 @@ class UDMPNLP(PlanningMethod):
                 max_wall_time=None if ctx.deadline.budget is None else ctx.deadline.remaining(),
                 settings=options,
                 rate_limits=rate_limits,
+                environment=ctx.environment.as_dict(),
             )
         except InfeasibleProblemError as exc:
             if hint is not None and hint[0] > 1e-3:
@@ -128,6 +131,27 @@ class UDMPNLP(PlanningMethod):
             '(e.g. {"name": "square", "params": {"ramp": true}}) or give a matching '
             "start_state.w"
         )
+
+
+def _slots(n: int) -> int:
+    """Obstacle slots of a build for ``n`` obstacles of one kind: 0, 1, 2, 4 or 8 (a few
+    builds serve every request; each is compiled once and cached)."""
+    return 0 if n == 0 else 1 << (n - 1).bit_length()
+
+
+def _build_options(build: NLPOptions | None, environment: Environment) -> NLPOptions:
+    """The request's build options with the seabed rows and obstacle slots its
+    environment needs (unless the request set them itself)."""
+    build = build or NLPOptions()
+    given = build.model_fields_set
+    counts = environment.counts()
+    changes = {
+        "seabed_rows": environment.seabed is not None,
+        "sphere_slots": _slots(counts["sphere"]),
+        "capsule_slots": _slots(counts["capsule"]),
+        "box_slots": _slots(counts["box"]),
+    }
+    return build.replaced(**{k: v for k, v in changes.items() if k not in given})
 
 
 def _on_grid(task: Task, N: int) -> Task:

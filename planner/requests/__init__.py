@@ -20,6 +20,7 @@ from planner.requests.common import (
     MAX_VECTOR,
     MAX_WAYPOINTS,
 )
+from planner.requests.environment import Environment, Obstacle, Seabed
 from planner.requests.options import (
     ClosedFormOptions,
     NLPMethodOptions,
@@ -50,12 +51,15 @@ __all__ = [
     "PLAN_REQUEST",
     "CheckRequest",
     "ClosedFormOptions",
+    "Environment",
     "Fault",
     "NLPMethodOptions",
+    "Obstacle",
     "PlanRequest",
     "PseudoinverseOptions",
     "Reference",
     "Samples",
+    "Seabed",
     "StartState",
     "TaskSpec",
     "UDMPClosedFormOptions",

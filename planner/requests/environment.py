@@ -26,6 +26,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from models.declared import HERE, Declared, Float, custom_error
+from models.geometry import DEFAULT_CLEARANCE
 
 __all__ = [
     "DEFAULT_CLEARANCE",
@@ -38,8 +39,6 @@ __all__ = [
     "SphereObstacle",
 ]
 
-#: Clearance [m] kept when a request gives none.
-DEFAULT_CLEARANCE = 0.05
 #: Most obstacles of each kind in one request.
 MAX_OBSTACLES = {"sphere": 8, "capsule": 4, "box": 4}
 

@@ -33,6 +33,7 @@ from .common import (
     Params,
     RequestId,
 )
+from .environment import Environment
 from .tasks import TaskSpec
 
 __all__ = [
@@ -192,6 +193,7 @@ class PlanRequest(DeclaredRoot):
     actuator_limits: ActuatorLimits | None = None
     options: Params | None = Field(None, description="The method's options.")
     allowed_planning_time: Budget | None = None
+    environment: Environment = Field(None, description="Seabed, obstacles and clearance.")
 
     @field_validator("method", mode="plain")
     @classmethod
@@ -257,6 +259,9 @@ class CheckRequest(DeclaredRoot):
     reference: Reference
     faults: Annotated[tuple[Fault, ...], Field(max_length=MAX_FAULTS)] = ()
     actuator_limits: ActuatorLimits | None = None
+    environment: Environment = Field(
+        None, description="Seabed, obstacles and clearance the reference is checked against."
+    )
 
     def fault_pairs(self) -> list[tuple[int | str, float]]:
         """``[(actuator, time), ...]``."""

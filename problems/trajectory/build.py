@@ -1,8 +1,9 @@
 """Building the trajectory NLP: transcribe, compile, publish in the cache, load, assemble.
 
 The compiled stage functions do not depend on ``N``, so one on-disk entry (key: robot
-fingerprint, build options, compiler found, source version) serves every horizon; the
-assembled NLP is kept in memory per ``N``.
+fingerprint without its actuator limits, build options, compiler found, source version)
+serves every horizon and every set of actuator limits (they are bounds and scalings in
+the numbers of a solve); the assembled NLP is kept in memory per ``N``.
 """
 
 from __future__ import annotations
@@ -18,10 +19,12 @@ from types import ModuleType
 import casadi as ca
 
 import models.dynamics as _dynamics_module
+import models.geometry as _geometry_module
 import problems.trajectory.compile as _compile_module
 import problems.trajectory.layout as _layout_module
 import problems.trajectory.transcription as _transcription_module
 from models.dynamics import Dynamics
+from models.geometry import CollisionModel, EnvironmentLayout
 from models.robot import Robot
 from problems.trajectory.built import BuiltNLP
 from problems.trajectory.cache import SolverCache
@@ -30,7 +33,7 @@ from problems.trajectory.layout import NLPLayout
 from problems.trajectory.options import NLPOptions
 from problems.trajectory.transcription import transcribe
 
-__all__ = ["build_nlp", "code_sources", "code_version"]
+__all__ = ["build_nlp", "code_sources", "code_version", "collision_model"]
 
 _KIND = "trajectory-nlp/stage-functions"
 
@@ -41,11 +44,12 @@ def code_sources() -> list[ModuleType]:
     module it takes names from (found from its namespace, so a split of ``models`` stays
     covered)."""
     mods = {m.__name__: m for m in (_transcription_module, _layout_module, _compile_module)}
-    mods[_dynamics_module.__name__] = _dynamics_module
-    for obj in vars(_dynamics_module).values():
-        mod = inspect.getmodule(obj)
-        if mod is not None and mod.__name__.partition(".")[0] == "models":
-            mods[mod.__name__] = mod
+    for source in (_dynamics_module, _geometry_module):
+        mods[source.__name__] = source
+        for obj in vars(source).values():
+            mod = inspect.getmodule(obj)
+            if mod is not None and mod.__name__.partition(".")[0] == "models":
+                mods[mod.__name__] = mod
     return [mods[name] for name in sorted(mods)]
 
 
@@ -74,7 +78,7 @@ def build_nlp(
     fkey = cache.make_key(
         {
             "kind": _KIND,
-            "robot": robot.fingerprint(),
+            "robot": robot.fingerprint(actuator_limits=False),
             "options": options.key(),
             "compiled": compile_code,
             "code": code_version(),
@@ -89,34 +93,60 @@ def build_nlp(
         if core is not None:
             return core, "memory"
         dyn = Dynamics(robot)
+        collision = collision_model(robot, options)
         layout = NLPLayout(
             robot.n_dof,
             robot.n_actuators,
             N,
             options.integrator == "hermite-simpson",
             options.rate_constraints,
+            n_clear=collision.n_rows if collision is not None else 0,
+            n_env=collision.layout.size if collision is not None else 0,
         )
         found = cache.entry(fkey)
         hit = "disk"
         if found is None:
             hit = "miss"
-            found = cache.publish(fkey, _entry_builder(robot, dyn, layout, options, compile_code))
+            builder = _entry_builder(robot, dyn, layout, options, compile_code, collision)
+            found = cache.publish(fkey, builder)
         folder, meta = found
         functions = load_functions(folder, meta["files"])
-        core = BuiltNLP(robot, dyn, layout, options, functions, bool(meta["compiled"]), meta)
+        core = BuiltNLP(
+            robot, dyn, layout, options, functions, bool(meta["compiled"]), meta, collision
+        )
         cache.put(mkey, core)
     return core, hit
 
 
+def collision_model(robot: Robot, options: NLPOptions) -> CollisionModel | None:
+    """The clearance rows' model of a build (None when ``options.collisions`` is off)."""
+    if not options.collisions:
+        return None
+    slots = EnvironmentLayout(options.sphere_slots, options.capsule_slots, options.box_slots)
+    return CollisionModel(
+        robot,
+        samples=options.collision_samples,
+        layout=slots,
+        fine_samples=2,
+        exact=False,
+        seabed=options.seabed_rows,
+    )
+
+
 def _entry_builder(
-    robot: Robot, dyn: Dynamics, layout: NLPLayout, options: NLPOptions, compile_code: bool
+    robot: Robot,
+    dyn: Dynamics,
+    layout: NLPLayout,
+    options: NLPOptions,
+    compile_code: bool,
+    collision: CollisionModel | None,
 ):
     """``build(folder) -> meta`` for :meth:`SolverCache.publish`: transcribe, then compile
     (or serialise) the stage functions into ``folder``."""
 
     def build_entry(folder: Path) -> dict:
         t1 = time.perf_counter()
-        tr = transcribe(dyn, layout)
+        tr = transcribe(dyn, layout, collision)
         funcs = [f for b in tr.blocks() for f in b.functions()]
         t_sym = time.perf_counter() - t1
         files = store_functions(
@@ -129,7 +159,7 @@ def _entry_builder(
         return {
             "kind": _KIND,
             "robot": robot.name,
-            "fingerprint": robot.fingerprint(),
+            "fingerprint": robot.fingerprint(actuator_limits=False),
             "options": options.key(),
             "compiled": compile_code,
             "files": files,

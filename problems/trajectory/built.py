@@ -11,12 +11,12 @@ import casadi as ca
 import numpy as np
 
 from models.dynamics import Dynamics
+from models.geometry import CollisionModel
 from models.modal import modal_analysis
 from models.robot import Robot
 from problems.trajectory.assembly import AssembledNLP, Block, assemble, make_ipopt
 from problems.trajectory.layout import NLPLayout
 from problems.trajectory.options import NLPOptions
-from problems.trajectory.transcription import scales
 
 __all__ = ["BuiltNLP"]
 
@@ -36,8 +36,8 @@ class BuiltNLP:
         True if the stage functions run as compiled C code.
     meta
         The cache entry's metadata (build times, instruction counts, ...).
-    F_scale, tau_scale
-        (p,) and (n,) [N, N m]: ``f = F / F_scale``; dynamics rows divided by ``tau_scale``.
+    collision
+        The :class:`models.geometry.CollisionModel` of the clearance rows, or None.
     D_ref
         (n,) drag of each coordinate moving alone at 0.5 m/s or rad/s, home pose [N, N m].
     omega
@@ -55,6 +55,7 @@ class BuiltNLP:
         functions: dict[str, ca.Function],
         compiled: bool,
         meta: dict,
+        collision: CollisionModel | None = None,
     ) -> None:
         self.robot = robot
         self.dyn = dyn
@@ -62,7 +63,7 @@ class BuiltNLP:
         self.options = options
         self.compiled = compiled
         self.meta = meta
-        self.F_scale, self.tau_scale = scales(robot)
+        self.collision = collision
         blocks = [
             Block(
                 functions["node_value"],

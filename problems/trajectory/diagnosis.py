@@ -27,7 +27,8 @@ __all__ = ["Violation", "check_authority", "describe", "violations"]
 _GROUPS = {
     "id": ("dynamics residual (inverse dynamics - E F)", "N or N m"),
     "id_mid": ("dynamics residual at the interval midpoint", "N or N m"),
-    "ee": ("end-effector band", "m"),
+    "ee": ("end-effector distance to the reference", "m"),
+    "clear": ("clearance", "m"),
     "defect_q": ("integration defect of q", "m or rad"),
     "defect_w": (
         "velocity defect (the accelerations this motion needs are out of reach)",
@@ -105,7 +106,12 @@ class Violation:
 
     def text(self) -> str:
         what = _GROUPS.get(self.group, (self.group, ""))[0]
-        s = f"{what} in {self.component} of {self.amount:.4g} {self.unit} at t = {self.time:.3f} s"
+        if self.group == "clear":
+            s = f"collision {self.component}: {self.amount:.4g} m inside the clearance at "
+            s += f"t = {self.time:.3f} s"
+        else:
+            s = f"{what} in {self.component} of {self.amount:.4g} {self.unit} at "
+            s += f"t = {self.time:.3f} s"
         if self.saturated:
             s += f" (actuators at a bound then: {', '.join(self.saturated)})"
         return s
@@ -136,6 +142,7 @@ def violations(
     F_hi: np.ndarray,
     tau_scale: np.ndarray,
     F_scale: np.ndarray,
+    clearance_names: tuple[str, ...] | list[str] = (),
     threshold: float = 1e-6,
     limit: int = 5,
 ) -> list[Violation]:
@@ -150,7 +157,6 @@ def violations(
     labels = layout.row_labels()
     h = float(t[1] - t[0])
     dof = list(robot.dof_names)
-    axes = ["x", "y", "z"]
     out: list[Violation] = []
     used: set[tuple[str, int]] = set()
     for r in rows:
@@ -163,7 +169,7 @@ def violations(
         unit = _GROUPS.get(group, ("", ""))[1]
         time = float(t[k])
         # actuators at a bound at that time (node k, or the interval's end node)
-        kk = k if group in ("id", "ee") else min(k + 1, F_nodes.shape[0] - 1)
+        kk = k if group in ("id", "ee", "clear") else min(k + 1, F_nodes.shape[0] - 1)
         sat = _saturated(robot, F_nodes[kk], F_lo[kk], F_hi[kk])
         if group in ("id", "id_mid"):
             amount = over[r] * tau_scale[j]
@@ -172,7 +178,9 @@ def violations(
                 time += 0.5 * h
             unit = "N m" if j >= 3 else "N"
         elif group == "ee":
-            amount, comp = over[r], axes[j]
+            amount, comp = over[r], "x, y, z"
+        elif group == "clear":
+            amount, comp = over[r], clearance_names[j] if clearance_names else str(j)
         elif group == "rate":
             amount, comp = over[r] * F_scale[j] / h, robot.actuator_names[j]
         else:

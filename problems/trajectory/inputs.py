@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from models.errors import InvalidRequestError
+from models.geometry import DEFAULT_CLEARANCE
 from models.robot import Robot
 from problems.trajectory.options import NLPSettings
 
@@ -57,7 +58,9 @@ class Request:
 
     ``t`` (N+1,) [s] and its spacing ``h`` [s]; ``ee_ref`` (N+1, 3) [m]; ``q0``, ``w0``
     (n,); ``masks`` (N, p) 0/1; ``limits`` (p, 2) [N, N m]; ``rates`` (p,) [N/s]
-    (``inf``: none).
+    (``inf``: none); ``env`` the environment vector (:class:`models.geometry.EnvironmentLayout`,
+    empty without collision rows); ``ee_tolerance`` (N+1,) [m] the end-effector ball radius
+    per node.
     """
 
     t: np.ndarray
@@ -68,6 +71,8 @@ class Request:
     masks: np.ndarray
     limits: np.ndarray
     rates: np.ndarray
+    env: np.ndarray
+    ee_tolerance: np.ndarray
 
 
 def check_request(
@@ -81,8 +86,17 @@ def check_request(
     masks: Any,
     limits: Any,
     rate_limits: Any,
+    default_limits: np.ndarray,
+    environment: Any = None,
+    ee_tolerance: Any = None,
 ) -> Request:
-    """Check a solve's inputs against the built NLP and the settings (see the module doc)."""
+    """Check a solve's inputs against the built NLP and the settings (see the module doc).
+
+    ``default_limits`` (p, 2) are the caller's robot's actuator limits (used when
+    ``limits`` is None: the built NLP is shared by every set of limits); ``environment``
+    is an environment dict (:class:`planner.requests.Environment`'s form) or None;
+    ``ee_tolerance`` a radius per node (N+1,) [m] or None for ``settings.ee_tolerance``.
+    """
     lay, robot = core.layout, core.robot
     N, n, p = lay.N, robot.n_dof, robot.n_actuators
     t, h = _times(t, N)
@@ -92,7 +106,7 @@ def check_request(
     masks = np.ones((N, p)) if masks is None else as_array(masks, (N, p), "masks")
     if np.any((masks != 0.0) & (masks != 1.0)):
         raise InvalidRequestError("masks: entries must be 0 or 1", field="masks")
-    lim = _limits(robot, limits)
+    lim = _limits(robot, limits, default_limits)
     rates = np.full(p, np.inf) if rate_limits is None else np.asarray(rate_limits, float)
     if rates.shape != (p,) or np.any(np.isnan(rates)) or np.any(rates <= 0):
         raise InvalidRequestError(
@@ -103,8 +117,31 @@ def check_request(
         raise InvalidRequestError(
             "rate_limits: this NLP was built with rate_constraints=False", field="rate_limits"
         )
-    _check_start(core, q0, ee_ref, settings)
-    return Request(t, h, ee_ref, q0, w0, masks, lim, rates)
+    if ee_tolerance is None:
+        tol = np.full(N + 1, settings.ee_tolerance)
+    else:
+        tol = as_array(np.broadcast_to(ee_tolerance, (N + 1,)), (N + 1,), "ee_tolerance")
+        if np.any(tol <= 0):
+            raise InvalidRequestError("ee_tolerance: must be > 0 m", field="ee_tolerance")
+    _check_start(core, q0, ee_ref, float(tol[0]), settings)
+    env = _environment(core, environment)
+    return Request(t, h, ee_ref, q0, w0, masks, lim, rates, env, tol)
+
+
+def _environment(core: BuiltNLP, environment: Any) -> np.ndarray:
+    """The environment vector of the build's collision model (empty without one)."""
+    if core.collision is None:
+        if environment and (environment.get("obstacles") or environment.get("seabed")):
+            raise InvalidRequestError(
+                "environment: this NLP was built with collisions=False", field="environment"
+            )
+        return np.zeros(0)
+    if environment and environment.get("seabed") and not core.collision.seabed:
+        raise InvalidRequestError(
+            "environment.seabed: this NLP was built without seabed rows (build option seabed_rows)",
+            field="environment.seabed",
+        )
+    return core.collision.layout.encode(environment, DEFAULT_CLEARANCE)
 
 
 def _times(t: Any, N: int) -> tuple[np.ndarray, float]:
@@ -120,13 +157,14 @@ def _times(t: Any, N: int) -> tuple[np.ndarray, float]:
     return t, h
 
 
-def _limits(robot: Robot, limits: Any) -> np.ndarray:
-    """(p, 2) actuator limits [N, N m]: the robot's, a ``{name: [min, max]}`` override,
-    or an array."""
+def _limits(robot: Robot, limits: Any, default: np.ndarray) -> np.ndarray:
+    """(p, 2) actuator limits [N, N m]: ``default``, a ``{name: [min, max]}`` override of
+    it, or an array."""
     if limits is None:
-        return np.array(robot.actuator_limits, dtype=float)
+        return np.array(default, dtype=float)
     if isinstance(limits, Mapping):
-        return np.array(robot.with_actuator_limits(limits).actuator_limits, dtype=float)
+        base = robot.with_actuator_limits(default)
+        return np.array(base.with_actuator_limits(limits).actuator_limits, dtype=float)
     lim = as_array(limits, (robot.n_actuators, 2), "limits")
     bad = np.flatnonzero(lim[:, 0] > lim[:, 1])
     if bad.size:
@@ -138,9 +176,11 @@ def _limits(robot: Robot, limits: Any) -> np.ndarray:
     return lim
 
 
-def _check_start(core: BuiltNLP, q0: np.ndarray, ee_ref: np.ndarray, st: NLPSettings) -> None:
+def _check_start(
+    core: BuiltNLP, q0: np.ndarray, ee_ref: np.ndarray, tol: float, st: NLPSettings
+) -> None:
     """The start state inside the joint and roll/pitch limits, ``ee_ref[0]`` at its
-    end-effector position."""
+    end-effector position (within ``tol`` [m])."""
     robot, dyn = core.robot, core.dyn
     jl = np.asarray(robot.joint_limits)
     for i in range(robot.n_joints):
@@ -157,11 +197,10 @@ def _check_start(core: BuiltNLP, q0: np.ndarray, ee_ref: np.ndarray, st: NLPSett
                 f"{st.roll_pitch_limit:.4g}] rad (settings.roll_pitch_limit)",
                 field=f"q0[{i}]",
             )
-    err = float(np.max(np.abs(dyn.ee_position(q0) - ee_ref[0])))
-    if err > st.ee_tolerance:
+    err = float(np.linalg.norm(dyn.ee_position(q0) - ee_ref[0]))
+    if err > tol:
         raise InvalidRequestError(
             f"ee_ref[0]: is {err:.4g} m from the end-effector position of q0, more than "
-            f"the tolerance {st.ee_tolerance:.3g} m (anchor the task at "
-            f"dynamics.ee_position(q0))",
+            f"the tolerance {tol:.3g} m (anchor the task at dynamics.ee_position(q0))",
             field="ee_ref",
         )

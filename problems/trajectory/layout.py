@@ -4,18 +4,23 @@ and parameter vector ``P`` (pure index arithmetic, no CasADi).
 Decision vector, stage by stage (``S = n_y + n_m`` entries per stage)::
 
     z = [y_0, m_0, y_1, m_1, ..., y_{N-1}, m_{N-1}, y_N]
-    y_k = [q_k (n), w_k (n), a_k (n), f_k (p)]      node k (a = w_dot, f = F / F_scale)
+    y_k = [q_k (n), w_k (n), a_k (n), f_k (p), r_k (3)]   node k (a = w_dot, f = F / F_scale,
+                                                          r = the end-effector reference,
+                                                          fixed by its bounds)
     m_k = [q_m (n), w_m (n), a_m (n)]               midpoint of interval k (Hermite-Simpson;
                                                     empty for the trapezoidal scheme)
 
 Constraint vector, stage by stage (``R = n_node_rows + n_interval_rows`` rows per stage)::
 
-    node k:      [ID residual (n), end-effector position (3)]
+    node k:      [ID residual (n), end-effector offset p_ee(q_k) - r_k along 13
+                  directions (13), clearances (n_clear)]
     interval k:  [defect q (n), defect w (n), (HS: ID residual at the midpoint (n),
                   interpolation q_m (n), interpolation w_m (n)), (thrust rate (p))]
 
 Parameter vector ``P = [h, c_acc (n), c_jerk (6), c_drag (n), c_effort (p), c_smooth (p),
-c_vel (n)]``.
+c_vel (n), F_scale (p), inv_tau (n), env (n_env)]``: the force and row scalings are
+numbers of the request (the actuator limits), so a new limit never rebuilds, and ``env``
+is the environment vector of :class:`models.geometry.EnvironmentLayout`.
 """
 
 from __future__ import annotations
@@ -37,6 +42,8 @@ class NLPLayout:
     N : number of intervals.
     midpoints : True for Hermite-Simpson (a collocation midpoint per interval).
     rate_rows : True if the thrust-rate rows exist.
+    n_clear : clearance rows per node (0 without collision checks).
+    n_env : size of the environment vector in ``P``.
     """
 
     n_dof: int
@@ -44,11 +51,13 @@ class NLPLayout:
     N: int
     midpoints: bool
     rate_rows: bool
+    n_clear: int = 0
+    n_env: int = 0
 
     # -- sizes --------------------------------------------------------------------------
     @property
     def n_y(self) -> int:
-        return 3 * self.n_dof + self.n_act
+        return 3 * self.n_dof + self.n_act + 3
 
     @property
     def n_m(self) -> int:
@@ -64,7 +73,7 @@ class NLPLayout:
 
     @property
     def n_node_rows(self) -> int:
-        return self.n_dof + 3
+        return self.n_dof + 13 + self.n_clear
 
     @property
     def n_interval_rows(self) -> int:
@@ -85,14 +94,25 @@ class NLPLayout:
 
     @property
     def n_p(self) -> int:
-        return 1 + 3 * self.n_dof + 6 + 2 * self.n_act
+        return 1 + 4 * self.n_dof + 6 + 3 * self.n_act + self.n_env
 
     # -- parameter slices ----------------------------------------------------------------
     @property
     def p_slices(self) -> dict[str, slice]:
         n, p = self.n_dof, self.n_act
-        o = np.cumsum([0, 1, n, 6, n, p, p, n])
-        names = ("h", "c_acc", "c_jerk", "c_drag", "c_effort", "c_smooth", "c_vel")
+        o = np.cumsum([0, 1, n, 6, n, p, p, n, p, n, self.n_env])
+        names = (
+            "h",
+            "c_acc",
+            "c_jerk",
+            "c_drag",
+            "c_effort",
+            "c_smooth",
+            "c_vel",
+            "F_scale",
+            "inv_tau",
+            "env",
+        )
         return {k: slice(int(o[i]), int(o[i + 1])) for i, k in enumerate(names)}
 
     # -- offsets inside a node / midpoint block ---------------------------------------
@@ -104,6 +124,7 @@ class NLPLayout:
             "w": slice(n, 2 * n),
             "a": slice(2 * n, 3 * n),
             "f": slice(3 * n, 3 * n + p),
+            "r": slice(3 * n + p, 3 * n + p + 3),
         }
 
     @property
@@ -113,7 +134,7 @@ class NLPLayout:
 
     # -- global index arrays -----------------------------------------------------------
     def node_index(self, name: str) -> np.ndarray:
-        """(N+1, size) global indices of node quantity ``name`` (q, w, a, f)."""
+        """(N+1, size) global indices of node quantity ``name`` (q, w, a, f, r)."""
         s = self.y_slices[name]
         return self.stride * np.arange(self.N + 1)[:, None] + np.arange(s.start, s.stop)[None, :]
 
@@ -149,9 +170,13 @@ class NLPLayout:
         return self.row_stride * np.arange(self.N) + self.n_node_rows
 
     def node_rows(self, name: str) -> np.ndarray:
-        """(N+1, size) global rows of node constraint ``name`` (id, ee)."""
+        """(N+1, size) global rows of node constraint ``name`` (id, ee, clear)."""
         n = self.n_dof
-        local = {"id": np.arange(n), "ee": np.arange(n, n + 3)}[name]
+        local = {
+            "id": np.arange(n),
+            "ee": np.arange(n, n + 13),
+            "clear": np.arange(n + 13, n + 13 + self.n_clear),
+        }[name]
         return self.node_row0()[:, None] + local[None, :]
 
     def interval_rows(self, name: str) -> np.ndarray:
@@ -177,7 +202,7 @@ class NLPLayout:
     def row_labels(self) -> list[tuple[str, int, int]]:
         """``(constraint name, node or interval index, component)`` for every row of ``g``."""
         labels: list[tuple[str, int, int]] = [("", 0, 0)] * self.n_g
-        for name in ("id", "ee"):
+        for name in ("id", "ee", "clear"):
             rows = self.node_rows(name)
             for k in range(rows.shape[0]):
                 for j, r in enumerate(rows[k]):

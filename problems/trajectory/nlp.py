@@ -44,10 +44,13 @@ class TrajectoryNLP:
     MUMPS calls inside are serialised, so use processes for parallel speed).
     """
 
-    def __init__(self, core: BuiltNLP, build_time: float, cache_hit: str) -> None:
+    def __init__(
+        self, core: BuiltNLP, build_time: float, cache_hit: str, robot: Robot | None = None
+    ) -> None:
         self._core = core
         self.build_time = float(build_time)
         self.cache_hit = cache_hit
+        self._robot = robot if robot is not None else core.robot
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -81,12 +84,31 @@ class TrajectoryNLP:
         options = NLPOptions.from_mapping(options)
         cache = cache if cache is not None else default_cache()
         core, hit = build_nlp(robot, int(N), options, cache)
-        return cls(core, time.perf_counter() - t0, hit)
+        return cls(core, time.perf_counter() - t0, hit, robot)
 
     # ------------------------------------------------------------------ properties
     @property
     def robot(self) -> Robot:
-        return self._core.robot
+        """The robot this NLP was asked for (its actuator limits are the defaults of a
+        solve; the build itself is shared by every set of limits)."""
+        return self._robot
+
+    @property
+    def clearance_names(self) -> list[str]:
+        """Labels of the clearance rows (empty without collision rows)."""
+        c = self._core.collision
+        return list(c.names) if c is not None else []
+
+    @property
+    def obstacle_slots(self) -> dict[str, int]:
+        """How many obstacles of each kind a solve may pass (0 without collision rows)."""
+        c = self._core.collision
+        lay = c.layout if c is not None else None
+        return {
+            "sphere": lay.spheres if lay else 0,
+            "capsule": lay.capsules if lay else 0,
+            "box": lay.boxes if lay else 0,
+        }
 
     @property
     def N(self) -> int:
@@ -132,6 +154,8 @@ class TrajectoryNLP:
         settings: NLPSettings | Mapping[str, Any] | None = None,
         rate_limits: np.ndarray | None = None,
         F_prev: np.ndarray | None = None,
+        environment: Mapping[str, Any] | None = None,
+        ee_tolerance: np.ndarray | None = None,
     ) -> NLPResult:
         """Plan one trajectory.
 
@@ -169,6 +193,13 @@ class TrajectoryNLP:
             at a fault transition (a failure is not a commanded change).
         F_prev
             (p,) actuator forces at ``t[0]`` (fixes the first node's thrust).
+        environment
+            Seabed, obstacles and clearance (the dict form of
+            :class:`planner.requests.Environment`); the hull and links keep clear of them
+            and of each other. At most :attr:`obstacle_slots` obstacles of each kind.
+        ee_tolerance
+            (N+1,) end-effector ball radius per node [m] (default
+            ``settings.ee_tolerance`` everywhere), e.g. relaxed over a catch-up window.
 
         Raises
         ------
@@ -198,9 +229,12 @@ class TrajectoryNLP:
             masks=masks,
             limits=limits,
             rate_limits=rate_limits,
+            default_limits=np.asarray(self._robot.actuator_limits, dtype=float),
+            environment=environment,
+            ee_tolerance=ee_tolerance,
         )
         check_authority(core.robot, req.masks, req.t)
-        bounds = make_bounds(core, req, st, F_prev)
+        bounds = make_bounds(core, req, st, F_prev, self._robot.file_actuator_limits)
         start = initial_point(core, warm_start, req, bounds, st)
         remaining = st.max_wall_time - (time.perf_counter() - t_start)
         if remaining <= 0:

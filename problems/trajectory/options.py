@@ -79,6 +79,16 @@ class NLPOptions(DeclaredRoot):
         The C compiler command and its flags (default ``gcc -O1``).
     solver
         NLP solver plugin (``"ipopt"``).
+    collisions
+        Build the clearance rows (:class:`models.geometry.CollisionModel`: links against
+        the hull and each other, every body against the seabed and the obstacles).
+    collision_samples
+        Points per link axis of those rows.
+    seabed_rows
+        Build the seabed rows too (a planner sets it when a request gives a seabed).
+    sphere_slots, capsule_slots, boxes_slots
+        How many obstacles of each kind a request may hold (rows exist for every slot; a
+        planner picks the smallest build that fits a request).
     """
 
     where: ClassVar[str] = "options"
@@ -89,6 +99,12 @@ class NLPOptions(DeclaredRoot):
     compiler: Annotated[str, Strict(), Field(min_length=1)] = "gcc"
     compiler_flags: tuple[Annotated[str, Strict()], ...] = ("-O1",)
     solver: Literal["ipopt"] = "ipopt"
+    collisions: bool = True
+    collision_samples: Annotated[Int, Field(ge=2, le=33)] = 5
+    seabed_rows: bool = False
+    sphere_slots: Annotated[Int, Field(ge=0, le=8)] = 0
+    capsule_slots: Annotated[Int, Field(ge=0, le=4)] = 0
+    box_slots: Annotated[Int, Field(ge=0, le=4)] = 0
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any] | NLPOptions | None) -> NLPOptions:
@@ -145,8 +161,14 @@ class NLPSettings(DeclaredRoot):
     Attributes
     ----------
     ee_tolerance
-        Half-width ``tol`` [m] of the end-effector band ``|p_ee(q_k) - p_ref,k| <= tol`` at
-        every node (per axis).
+        Radius ``tol`` [m] of the end-effector ball ``|p_ee(q_k) - p_ref,k| <= tol`` at
+        every node (Euclidean).
+    thrust_reserve
+        Share of every healthy actuator's range kept free for the controller: the plan
+        stays within ``(1 - thrust_reserve)`` times each limit (default 10 %).
+    heading_band
+        ``|yaw - yaw_0| <= heading_band`` [rad] at every node (default 45 deg; ``inf``: no
+        band).
     roll_pitch_limit
         ``|roll|, |pitch| <= limit`` [rad] (keeps away from the ZYX Euler singularity).
     terminal_rest
@@ -183,6 +205,8 @@ class NLPSettings(DeclaredRoot):
     where: ClassVar[str] = "settings"
 
     ee_tolerance: Positive = 1e-3
+    thrust_reserve: Annotated[Float, Field(ge=0.0, le=0.9)] = 0.10
+    heading_band: Budget = math.radians(45.0)
     roll_pitch_limit: Annotated[Float, Field(gt=0.0, lt=math.pi / 2)] = math.radians(30.0)
     terminal_rest: bool = False
     weights: NLPWeights = Field(default_factory=NLPWeights)

@@ -64,7 +64,7 @@ def _infeasible_field(res: NLPResult) -> str:
     worst = res.diagnosis[0] if res.diagnosis else None
     fld = "request"
     if worst is not None:
-        fld = {"ee": "ee_ref", "rate": "rate_limits"}.get(worst.group, fld)
+        fld = {"ee": "ee_ref", "rate": "rate_limits", "clear": "environment"}.get(worst.group, fld)
         if worst.group in ("id", "id_mid") or (worst.saturated and fld == "request"):
             fld = "actuator_limits"
     return fld

@@ -46,6 +46,8 @@ class NLPResult:
     t : (N+1,) [s]; q, w, w_dot : (N+1, 6+n); F : (N, p) interval means [N, N m];
     F_nodes : (N+1, p) node values of the piecewise-linear thrust; ee : (N+1, 3) NED [m];
     ee_error : (N+1, 3) ``ee - ee_ref`` [m].
+    clearance : (N+1, n_clear) the clearance rows at the nodes [m] (>= 0 is clear; empty
+        without collision rows); clearance_names : their labels.
     z, lam_x, lam_g : primal and dual vectors (for a warm start of the same NLP).
     warm_start : ``"primal-dual"``, ``"primal"`` or ``"none"`` (kinematic guess).
     diagnosis : worst violations at the returned point (empty when feasible).
@@ -78,6 +80,8 @@ class NLPResult:
     n_g: int = 0
     layout_key: str = ""
     eval_time: float = 0.0
+    clearance: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
+    clearance_names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in (
@@ -92,6 +96,7 @@ class NLPResult:
             "z",
             "lam_x",
             "lam_g",
+            "clearance",
         ):
             arr = np.array(getattr(self, name), dtype=float)
             arr.setflags(write=False)
@@ -117,7 +122,8 @@ class NLPResult:
             "objective": self.objective,
             "objective_terms": dict(self.objective_terms),
             "warm_start": self.warm_start,
-            "max_ee_error": float(np.max(np.abs(self.ee_error))),
+            "max_ee_error": float(np.max(np.linalg.norm(self.ee_error, axis=1))),
+            "min_clearance": float(np.min(self.clearance)) if self.clearance.size else None,
         }
 
 
@@ -134,7 +140,7 @@ def make_result(
     of the solve, for ``solve_time``; ``kind``: the warm start used)."""
     lay, z, b = core.layout, run.z, bounds
     q = z[lay.node_index("q")]
-    F_nodes = np.clip(z[lay.node_index("f")] * core.F_scale, b.F_lo, b.F_hi)
+    F_nodes = np.clip(z[lay.node_index("f")] * b.F_scale, b.F_lo, b.F_hi)
     f_val, g_val = core.nlp.nlp(z, b.P)
     g = np.asarray(g_val, dtype=float).ravel()
     terms = np.asarray(core.nlp.terms(z, b.P), dtype=float).ravel()
@@ -150,8 +156,9 @@ def make_result(
         F_nodes,
         b.F_lo,
         b.F_hi,
-        core.tau_scale,
-        core.F_scale,
+        b.tau_scale,
+        b.F_scale,
+        core.collision.names if core.collision is not None else (),
     )
     ee = core.dyn.ee_position(q)
     return NLPResult(
@@ -162,7 +169,7 @@ def make_result(
         solve_time=time.perf_counter() - t_start,
         ipopt_time=run.ipopt_time,
         constraint_violation=float(np.max(over)) if over.size else 0.0,
-        max_violations=_max_violations(core, over, req.h),
+        max_violations=_max_violations(core, over, req.h, b),
         objective=float(f_val),
         objective_terms={k: float(v) for k, v in zip(TERM_NAMES, terms)},
         t=req.t,
@@ -182,16 +189,20 @@ def make_result(
         n_g=lay.n_g,
         layout_key=core.layout_key,
         eval_time=run.eval_time,
+        clearance=g[lay.node_rows("clear")] if lay.n_clear else np.zeros((lay.N + 1, 0)),
+        clearance_names=tuple(core.collision.names) if core.collision is not None else (),
     )
 
 
-def _max_violations(core: BuiltNLP, over: np.ndarray, h: float) -> dict[str, float]:
+def _max_violations(core: BuiltNLP, over: np.ndarray, h: float, b: Bounds) -> dict[str, float]:
     """Per constraint group, the largest row violation in physical units: ``dynamics``
-    [N, N m], ``ee`` [m], ``defect`` [m, rad, m/s], ``rate`` [N/s] (``h``: step [s])."""
+    [N, N m], ``ee`` [m], ``clearance`` [m], ``defect`` [m, rad, m/s], ``rate`` [N/s]
+    (``h``: step [s])."""
     lay = core.layout
     groups = {
         "dynamics": ["id"] + (["id_mid"] if lay.midpoints else []),
         "ee": ["ee"],
+        "clearance": ["clear"] if lay.n_clear else [],
         "defect": ["defect_q", "defect_w"] + (["interp_q", "interp_w"] if lay.midpoints else []),
         "rate": ["rate"] if lay.rate_rows else [],
     }
@@ -199,12 +210,13 @@ def _max_violations(core: BuiltNLP, over: np.ndarray, h: float) -> dict[str, flo
     for gname, names in groups.items():
         vals = [0.0]
         for nm in names:
-            rows = lay.node_rows(nm) if nm in ("id", "ee") else lay.interval_rows(nm)
+            node = nm in ("id", "ee", "clear")
+            rows = lay.node_rows(nm) if node else lay.interval_rows(nm)
             v = over[rows]
             if nm in ("id", "id_mid"):
-                v = v * core.tau_scale[None, :]
+                v = v * b.tau_scale[None, :]
             elif nm == "rate":
-                v = v * core.F_scale[None, :] / h
+                v = v * b.F_scale[None, :] / h
             vals.append(float(np.max(v)) if v.size else 0.0)
         max_v[gname] = max(vals)
     return max_v

@@ -11,9 +11,23 @@ imposed where they hold exactly, at the collocation points, in *inverse-dynamics
 .. math::
     r_k = \\frac{M(q_k) a_k + C w_k + D w_k + G - E F_k}{\\tau_s} = 0
 
-(``tau_s`` = generalised force capacity per coordinate, so the rows are O(1)). No
-forward dynamics (a 9x9 solve) appears anywhere: the accelerations are *lifted* to
-decision variables, which keeps every derivative small (the lesson of the prototype).
+(``tau_s`` = generalised force capacity per coordinate, so the rows are O(1); ``tau_s`` and
+the force scale ``F_s`` come in the parameter vector, computed from the request's actuator
+limits, so new limits never rebuild). No forward dynamics (a 9x9 solve) appears anywhere:
+the accelerations are *lifted* to decision variables, which keeps every derivative small
+(the lesson of the prototype).
+
+Node rows besides the dynamics: the end-effector offset ``e_k = p_ee(q_k) - r_k`` from the
+reference ``r_k`` (node variables fixed by their bounds) along 13 directions
+(``EE_DIRECTIONS``: the axes and the face and body diagonals of a cube), each bounded by
+``tol_k / EE_RHO``: a 26-face polytope inscribed in the Euclidean ball of radius ``tol_k``
+(so the error never exceeds ``tol_k``; the old per-axis box allowed ``sqrt(3) tol``) and
+containing the ball of radius ``0.886 tol_k``. Linear rows in ``e`` keep IPOPT's steps well
+conditioned: a curved ball row (squared or smoothed norm) made the solves of the ramped
+square diverge. ``tol_k`` may vary along the task. Then the clearances of
+:class:`models.geometry.CollisionModel` (links against the hull and each other, every body
+against the seabed and the obstacles of the environment vector ``env`` in ``P``), each
+``>= 0``.
 
 ``"trapezoidal"`` (second order): per interval
 
@@ -51,15 +65,45 @@ weights change without a rebuild; quadrature weights ``omega_k`` of the scheme)
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from models.dynamics import Dynamics
+from models.geometry import CollisionModel
 from problems.trajectory.layout import NLPLayout
 
-__all__ = ["TERM_NAMES", "BlockFunctions", "Transcription", "scales", "transcribe"]
+__all__ = [
+    "EE_DIRECTIONS",
+    "EE_RHO",
+    "TERM_NAMES",
+    "BlockFunctions",
+    "Transcription",
+    "scales",
+    "transcribe",
+]
+
+
+def _ball_directions() -> np.ndarray:
+    """The 13 unit directions (axes, face and body diagonals of a cube) of the end-effector
+    rows: ``|u . e| <= d`` for all of them is a 26-face polytope between the balls of
+    radius ``d`` and ``EE_RHO d``."""
+    dirs: list[np.ndarray] = []
+    for v in itertools.product((-1.0, 0.0, 1.0), repeat=3):
+        u = np.asarray(v)
+        if u.any() and not any(np.allclose(u / np.linalg.norm(u), -d) for d in dirs):
+            dirs.append(u / np.linalg.norm(u))
+    return np.array(dirs)
+
+
+#: (13, 3) directions of the end-effector rows.
+EE_DIRECTIONS = _ball_directions()
+#: Largest |e| inside ``|EE_DIRECTIONS e| <= 1`` (its vertices' norm): rows bounded by
+#: ``tol / EE_RHO`` keep the Euclidean error within ``tol`` and allow at least
+#: ``tol / EE_RHO = 0.886 tol`` in every direction.
+EE_RHO = 1.1280928107595818
 
 TERM_NAMES = ("acceleration", "jerk", "drag", "effort", "smoothness", "velocity")
 
@@ -85,24 +129,22 @@ class BlockFunctions:
 
 @dataclass(frozen=True)
 class Transcription:
-    """The node and interval blocks plus the scaling constants they were built with."""
+    """The node and interval blocks."""
 
     layout: NLPLayout
     node: BlockFunctions
     interval: BlockFunctions
-    F_scale: np.ndarray  # (p,) [N, N m]: f = F / F_scale
-    tau_scale: np.ndarray  # (n,) [N, N m]: residual rows divided by this
 
     def blocks(self) -> list[BlockFunctions]:
         return [self.node, self.interval]
 
 
-def scales(robot) -> tuple[np.ndarray, np.ndarray]:
-    """``(F_scale (p,), tau_scale (n,))`` [N, N m]: the largest |limit| per actuator, and
-    the generalised force capacity ``|E| F_scale`` per coordinate (row scaling)."""
-    E = np.asarray(robot.allocation_matrix, dtype=float)
-    F_scale = np.maximum(np.abs(np.asarray(robot.actuator_limits, dtype=float)).max(axis=1), 1e-9)
-    return F_scale, np.maximum(np.abs(E) @ F_scale, 1e-9)
+def scales(E: np.ndarray, limits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(F_scale (p,), tau_scale (n,))`` [N, N m] for actuator ``limits`` (p, 2): the largest
+    |limit| per actuator, and the generalised force capacity ``|E| F_scale`` per coordinate
+    (row scaling)."""
+    F_scale = np.maximum(np.abs(np.asarray(limits, dtype=float)).max(axis=1), 1e-9)
+    return F_scale, np.maximum(np.abs(np.asarray(E, dtype=float)) @ F_scale, 1e-9)
 
 
 def _derivatives(name: str, v, P, extra: list, g, terms) -> BlockFunctions:
@@ -124,23 +166,24 @@ def _derivatives(name: str, v, P, extra: list, g, terms) -> BlockFunctions:
     return BlockFunctions(name, value, jac, hess, bool(extra))
 
 
-def transcribe(dyn: Dynamics, layout: NLPLayout) -> Transcription:
-    """Build the symbolic node and interval functions for ``dyn.robot`` and ``layout``."""
+def transcribe(
+    dyn: Dynamics, layout: NLPLayout, collision: CollisionModel | None = None
+) -> Transcription:
+    """Build the symbolic node and interval functions for ``dyn.robot`` and ``layout``
+    (with the clearance rows of ``collision`` when given; ``layout.n_clear`` must match)."""
     robot = dyn.robot
     fn = dyn.functions
-    E = np.asarray(robot.allocation_matrix, dtype=float)  # (n, p)
-    F_scale, tau_scale = scales(robot)
-    E_s = ca.DM(E * F_scale[None, :] / tau_scale[:, None])  # maps f to scaled tau
-    inv_tau = ca.DM(1.0 / tau_scale)
+    E = ca.DM(np.asarray(robot.allocation_matrix, dtype=float))  # (n, p)
     ys, ms, ps = layout.y_slices, layout.m_slices, layout.p_slices
 
     P = ca.SX.sym("P", layout.n_p)
     h = P[ps["h"]]
     c_acc, c_jerk, c_drag = P[ps["c_acc"]], P[ps["c_jerk"]], P[ps["c_drag"]]
     c_eff, c_sm, c_vel = P[ps["c_effort"]], P[ps["c_smooth"]], P[ps["c_vel"]]
+    F_scale, inv_tau, env = P[ps["F_scale"]], P[ps["inv_tau"]], P[ps["env"]]
 
     def residual(q, w, a, f):
-        return fn["inverse_dynamics"](q, w, a) * inv_tau - ca.mtimes(E_s, f)
+        return (fn["inverse_dynamics"](q, w, a) - ca.mtimes(E, F_scale * f)) * inv_tau
 
     def point_terms(q, w, a, f, weight):
         """The acceleration, drag and effort terms at one collocation point."""
@@ -157,9 +200,15 @@ def transcribe(dyn: Dynamics, layout: NLPLayout) -> Transcription:
 
     # ---- node block: v = y_k
     v = ca.SX.sym("y", layout.n_y)
-    q, w, a, f = (v[ys[k]] for k in ("q", "w", "a", "f"))
+    q, w, a, f, r = (v[ys[k]] for k in ("q", "w", "a", "f", "r"))
     c = ca.SX.sym("c")
-    g_node = ca.vertcat(residual(q, w, a, f), fn["ee_position"](q))
+    offset = fn["ee_position"](q) - r
+    rows_node = [residual(q, w, a, f), ca.mtimes(ca.DM(EE_DIRECTIONS), offset)]
+    if collision is not None:
+        if collision.n_rows != layout.n_clear or collision.layout.size != layout.n_env:
+            raise ValueError("layout.n_clear / n_env do not match the collision model")
+        rows_node.append(collision.functions["clearance"](q, env))
+    g_node = ca.vertcat(*rows_node)
     terms = point_terms(q, w, a, f, c)
     node = _derivatives("node", v, P, [c], g_node, terms)
 
@@ -197,4 +246,4 @@ def transcribe(dyn: Dynamics, layout: NLPLayout) -> Transcription:
         rows.append(f1 - f0)
     interval = _derivatives("interval", vi, P, [], ca.vertcat(*rows), terms)
 
-    return Transcription(layout, node, interval, F_scale, tau_scale)
+    return Transcription(layout, node, interval)

@@ -77,7 +77,8 @@ def initial_point(
             )
         guess = resample_guess(req.t, src["t"], src["q"], src["w"], src["w_dot"], src["F"])
         kind = "primal"
-    return InitialPoint(np.clip(_pack(core, guess), bounds.lbx, bounds.ubx), None, None, kind)
+    z = _pack(core, guess, bounds.F_scale, req.ee_ref)
+    return InitialPoint(np.clip(z, bounds.lbx, bounds.ubx), None, None, kind)
 
 
 def _trajectory(warm: Any) -> Mapping[str, Any]:
@@ -89,14 +90,15 @@ def _trajectory(warm: Any) -> Mapping[str, Any]:
     return {k: getattr(warm, k, None) for k in _TRAJECTORY}
 
 
-def _pack(core: BuiltNLP, g: NodeGuess) -> np.ndarray:
+def _pack(core: BuiltNLP, g: NodeGuess, F_scale: np.ndarray, ee_ref: np.ndarray) -> np.ndarray:
     """The decision vector ``z`` of node arrays (midpoints: means of their nodes)."""
     lay = core.layout
     z = np.zeros(lay.n_z)
     z[lay.node_index("q")] = g.q
     z[lay.node_index("w")] = g.w
     z[lay.node_index("a")] = g.a
-    z[lay.node_index("f")] = g.F / core.F_scale
+    z[lay.node_index("f")] = g.F / F_scale
+    z[lay.node_index("r")] = ee_ref
     if lay.midpoints:
         z[lay.mid_index("q")] = 0.5 * (g.q[:-1] + g.q[1:])
         z[lay.mid_index("w")] = 0.5 * (g.w[:-1] + g.w[1:])

@@ -1,0 +1,143 @@
+"""What a plan violates: thrust beyond the limits, joints beyond theirs, bodies that collide.
+
+Every method's plan is checked the same way (:func:`planner.finish.finish`): the NLP keeps
+its plans inside by construction, the closed forms (the paper's methods, which do not clip)
+often are not, and a plan that violates anything is returned with ``stats["status"] =
+"violations"``, never as a bare ``"ok"``. Collisions are checked with the exact distances
+of :class:`models.geometry.CollisionModel` at many points per link.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from models.geometry import CollisionModel, EnvironmentLayout
+from models.robot import Robot
+from planner.requests.environment import Environment
+
+__all__ = ["RATIO_TOL", "plan_violations"]
+
+#: A force counts as over its limit above ``(1 + RATIO_TOL)`` times it.
+RATIO_TOL = 1e-6
+#: A joint counts as over its limit beyond this [rad].
+JOINT_TOL = 1e-9
+#: A clearance counts as violated below ``-CLEARANCE_TOL`` [m] (the NLP's solution sits on
+#: its constraint to IPOPT's tolerance).
+CLEARANCE_TOL = 1e-4
+#: Points per link axis of the collision check.
+CHECK_SAMPLES = 21
+
+
+def _thrust(robot: Robot, t: np.ndarray, F: np.ndarray) -> list[dict[str, Any]]:
+    lim = np.asarray(robot.actuator_limits, dtype=float)
+    lo, hi = lim[:, 0], lim[:, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(
+            F >= 0, F / np.where(hi > 0, hi, np.inf), F / np.where(lo < 0, lo, -np.inf)
+        )
+    ratio = np.nan_to_num(ratio, nan=np.inf, posinf=np.inf)
+    dt = np.diff(t)
+    out = []
+    for j, name in enumerate(robot.actuator_names):
+        over = ratio[:, j] > 1 + RATIO_TOL
+        if np.any(over):
+            k = int(np.argmax(ratio[:, j]))
+            out.append(
+                {
+                    "kind": "thrust",
+                    "actuator": name,
+                    "peak_ratio": float(ratio[k, j]),
+                    "time": float(t[k]),
+                    "time_over": float(np.sum(dt[over])),
+                }
+            )
+    return out
+
+
+def _joints(robot: Robot, t: np.ndarray, q: np.ndarray) -> list[dict[str, Any]]:
+    out = []
+    if not robot.n_joints:
+        return out
+    jl = np.asarray(robot.joint_limits)
+    qj = q[:, 6:]
+    excess = np.maximum(qj - jl[:, 1], jl[:, 0] - qj)
+    for i, joint in enumerate(robot.joints):
+        k = int(np.argmax(excess[:, i]))
+        if excess[k, i] > JOINT_TOL:
+            out.append(
+                {
+                    "kind": "joint_limit",
+                    "joint": joint.name,
+                    "excess": float(excess[k, i]),
+                    "time": float(t[k]),
+                }
+            )
+    return out
+
+
+def clearance_report(
+    robot: Robot, t: np.ndarray, q: np.ndarray, environment: Environment
+) -> list[dict[str, Any]]:
+    """Per checked pair, its smallest clearance [m] over the trajectory and when, worst
+    first (:meth:`models.geometry.CollisionModel.report`)."""
+    counts = environment.counts()
+    layout = EnvironmentLayout(counts["sphere"], counts["capsule"], counts["box"])
+    model = CollisionModel(
+        robot,
+        samples=2,
+        layout=layout,
+        fine_samples=CHECK_SAMPLES,
+        seabed=environment.seabed is not None,
+    )
+    env = layout.encode(environment.as_dict(), environment.clearance)
+    return model.report(t, q, env)
+
+
+def plan_violations(
+    robot: Robot,
+    t: np.ndarray,
+    q: np.ndarray,
+    F: np.ndarray,
+    environment: Environment,
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """``(violations, metrics)`` of a plan.
+
+    Parameters
+    ----------
+    t, q, F
+        The plan's grid (N+1,) [s], coordinates (N+1, 6+n), forces (N, p) on the intervals.
+    environment
+        What the hull and links must keep clear of (and their clearance).
+
+    Returns
+    -------
+    violations
+        ``{"kind": "thrust", "actuator", "peak_ratio", "time", "time_over"}``,
+        ``{"kind": "joint_limit", "joint", "excess" [rad], "time"}``,
+        ``{"kind": "collision", "pair", "clearance" [m, < 0], "required" [m], "time"}``.
+    metrics
+        ``min_clearance`` [m] (over every pair, with the clearance subtracted; ``None``
+        when nothing is checked), ``closest_pair``, ``yaw_range`` [rad] (largest minus
+        smallest yaw).
+    """
+    found = _thrust(robot, t, F) + _joints(robot, t, q)
+    report = clearance_report(robot, t, q, environment)
+    for row in report:
+        if row["min_clearance"] < -CLEARANCE_TOL:
+            found.append(
+                {
+                    "kind": "collision",
+                    "pair": row["pair"],
+                    "clearance": row["min_clearance"],
+                    "required": environment.clearance,
+                    "time": row["time"],
+                }
+            )
+    metrics = {
+        "min_clearance": report[0]["min_clearance"] if report else None,
+        "closest_pair": report[0]["pair"] if report else None,
+        "yaw_range": float(np.ptp(q[:, 5])),
+    }
+    return found, metrics
