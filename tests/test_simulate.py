@@ -103,6 +103,58 @@ def test_allocation_inside_bounds(paper_robot, faulted_plan):
     assert ro.metrics["time_at_saturation_total"] > 0.0
 
 
+# Delivered Healey thrust against the physical (actuator) limits on the faulted square
+# (udmp-closed-form, plan peak 6 x limit, noise, 10 % model error), whole 12.5 s: before
+# the drive limited its speed, peak delivered / limit 1.066 (T2, the vehicle moving
+# against its thrust); with the limit 1.0003 (the governor's 10 ms lag as the inflow
+# changes).
+DELIVERED_OVER_LIMIT = 1e-3  # relative
+
+
+def test_delivered_thrust_never_beyond_limits(paper_robot, faulted_plan):
+    ro = simulate(paper_robot, faulted_plan, noise="paper", model_error=0.1)
+    lo, hi = paper_robot.actuator_limits[:, 0], paper_robot.actuator_limits[:, 1]
+    tol = DELIVERED_OVER_LIMIT
+    assert np.all(ro.F_delivered <= hi * (1 + tol)) and np.all(ro.F_delivered >= lo * (1 + tol))
+    assert ro.metrics["thrust_peak_ratio_max"] <= 1 + tol
+    assert ro.metrics["delivered_at_limit_time_total"] > 0.5  # T2-T4 sit at their limits
+
+
+def test_delivered_at_limit_counted_per_actuator():
+    """A known pattern: actuator A at +limit on 0.2-0.5 s and at -limit (within 1 %) on
+    0.8-0.9 s; B at 98 % (not counted), then failed while its force is at the limit."""
+    from planner.simulation.rollout import metrics_of
+
+    K, dt = 100, 0.01
+    t = np.arange(K + 1) * dt
+    F = np.zeros((K, 2))
+    F[20:50, 0], F[80:90, 0] = 100.0, -199.0  # limits A: [-200, 100]
+    F[:, 1] = 49.0  # limits B: [-50, 50]: 98 %
+    mask = np.ones((K, 2))
+    F[60:, 1], mask[60:, 1] = 50.0, 0.0  # at the limit only after its fault
+    z = np.zeros((K + 1, 3))
+    fields = dict(
+        t=t,
+        ee=z,
+        ee_ref=z,
+        power=np.zeros((K, 2)),
+        motor_current=np.zeros((K, 2)),
+        F_cmd=F,
+        F_delivered=F,
+        mask=mask,
+        drag=np.zeros((K, 6)),
+        w=np.zeros((K + 1, 6)),
+        w_dot=np.zeros((K, 6)),
+        actuator_names=("A", "B"),
+        actuator_limits=np.array([[-200.0, 100.0], [-50.0, 50.0]]),
+    )
+    m = metrics_of(fields)
+    assert m["delivered_at_limit_time"] == pytest.approx({"A": 0.4, "B": 0.0})
+    assert m["delivered_at_limit_count"] == {"A": 2, "B": 0}
+    assert m["delivered_at_limit_time_total"] == pytest.approx(0.4)
+    assert m["delivered_at_limit_count_total"] == 2
+
+
 def test_seed_reproducible(paper_robot, line_plan):
     kw = dict(noise="paper", model_error=0.1, duration=2.0)
     a = simulate(paper_robot, line_plan, seed=0, **kw)

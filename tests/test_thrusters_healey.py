@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -17,7 +18,7 @@ from thruster_helpers import (
     rise_time,
 )
 
-from models.errors import InvalidRequestError
+from models.errors import InvalidRequestError, RobotDescriptionError
 from models.thrusters import FirstOrderThruster, HealeyThruster, IdealThruster, ThrusterParams
 
 
@@ -149,6 +150,45 @@ def test_drive_limits_bound_current_and_voltage():
     assert np.all(
         (np.abs(ss.thrust) > 1.15 * p.max_thrust) & (np.abs(ss.thrust) < 1.25 * p.max_thrust)
     )
+
+
+# ---------------------------------------------------------------------------------------
+# Speed limit (ThrusterParams.thrust_limits): delivered thrust never beyond the limits
+# ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", PRESETS)
+def test_speed_limit_keeps_delivered_thrust_inside_limits(name):
+    p0 = ThrusterParams.preset(name)
+    lo, hi = -0.7 * p0.max_thrust, 0.4 * p0.max_thrust  # asymmetric, inside the rating
+    p = dataclasses.replace(p0, thrust_limits=(lo, hi))
+    commands = np.concatenate([np.linspace(-1.5, 1.5, 13) * p0.max_thrust, [lo, hi]])
+    F, U = (a.ravel() for a in np.meshgrid(commands, np.linspace(-1.0, 1.0, 9)))
+    ss = HealeyThruster(p, F.size).steady_state(F, U)
+    T, _, V = blade_reference(p, ss.omega, U)  # thrust at that speed, the atan2 form,
+    T = T * V / np.sqrt(V**2 + p.eps_v**2)  # with the model's smoothing of 1 / V
+    assert T.max() <= hi * (1 + TOL["limit_over"])
+    assert T.min() >= lo * (1 + TOL["limit_over"])
+    # a command beyond the limit against the inflow reaches the limit (not conservative)
+    up, down = (F >= hi) & (U <= 0.0), (F <= lo) & (U >= 0.0)
+    np.testing.assert_allclose(T[up], hi, rtol=TOL["limit_reach"])
+    np.testing.assert_allclose(T[down], lo, rtol=TOL["limit_reach"])
+    # without the limit, a command at the limit against the inflow overshoots it (the
+    # inflow gives more thrust at the same speed)
+    free = HealeyThruster(p0, F.size).steady_state(F, U)
+    assert np.all(free.thrust[(F == hi) & (U == -1.0)] > 1.03 * hi)
+    assert np.all(free.thrust[(F == lo) & (U == 1.0)] < 1.03 * lo)
+    # well inside the limits, nothing changes
+    inside = (F > 0.5 * lo) & (F < 0.5 * hi)
+    np.testing.assert_allclose(
+        ss.thrust[inside], free.thrust[inside], rtol=TOL["limit_inside"], atol=1e-9 * hi
+    )
+
+
+def test_thrust_limits_validated():
+    p0 = ThrusterParams.preset("tecnadyne-2010")
+    for bad in ((10.0, 400.0), (-400.0, -10.0), (0.0, 0.0), (-1.0, float("nan")), (1.0,)):
+        with pytest.raises(RobotDescriptionError, match="thrust_limits"):
+            dataclasses.replace(p0, thrust_limits=bad)
+    assert dataclasses.replace(p0, thrust_limits=(0.0, 400.0)).thrust_limits == (0.0, 400.0)
 
 
 # ---------------------------------------------------------------------------------------

@@ -29,6 +29,13 @@ TOL = {
     "energy_rel": 2e-3,
     # one healey_step call [s] (measured ~22 us for n = 1, ~41 us for n = 8)
     "step_time": 1e-3,
+    # speed limit: steady delivered thrust over the limit, relative (measured < 0: -4e-7)
+    "limit_over": 1e-6,
+    # speed limit: steady thrust short of the limit when the command is beyond it, at
+    # u_a <= 0, relative (measured 7.8e-4 at u_a = 0, both presets)
+    "limit_reach": 2e-3,
+    # speed limit: thrust changed well inside the limits, relative (measured 8e-7)
+    "limit_inside": 5e-6,
 }
 
 

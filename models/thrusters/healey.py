@@ -76,11 +76,22 @@ The defaults (``eps_F = 1e-4 max_thrust``, ``eps_v = 1e-3 * 0.7 r Omega_max``,
 Drive limits: commands beyond ``max_thrust`` saturate where the current or voltage limit
 binds; for the presets the voltage limit binds first, near 1.2 ``max_thrust``.
 
-Sign of the inflow: ``u_a > 0`` when water enters the propeller from its front, i.e. the
-thruster moves along its own thrust direction (advance): ``u_a = d . v_water_rel`` with
-``d`` the thruster's unit direction and ``v_water_rel`` the thruster's velocity relative
-to the water, in the body frame. ``u_a > 0`` lowers the thrust of a forward-spinning
-propeller (smaller angle of attack).
+Speed limit (``ThrusterParams.thrust_limits``, the simulator sets the robot's limits):
+the drive saturates the **propeller speed** at ``Omega_hi(u) > 0`` (``Omega_lo(u) < 0``),
+where the blade delivers exactly the limit at the present inflow, ``F_act(Omega_hi, u) =
+hi`` (2 Newton steps from the root of its expansion to second order in ``u``). A governor caps
+the current at what holds the speed plus a pull back to the limit, ``i_m' =
+softmin(i_m, [K_f Omega + Q + K_g (Omega_hi(u) - Omega)] / K_t)``, ``K_g = I / (0.1
+T_c)`` (10 times faster than the thrust loop; the soft minimum, of width
+``0.1 eps_i``, errs low). Why the speed
+and not the voltage: the overshoot comes from the inflow at unchanged speed. A thruster
+moving against its own thrust gives more thrust at the same speed (tecnadyne-2010 at the
+speed of 400 N: +2.1 % at ``u_a = -0.1`` m/s, +11 % at -0.5 m/s) while its voltage barely
+moves (218.2 V at ``u_a = 0``, 216.8 V at -0.5 m/s), so a voltage cap set for the limit
+never binds, nor does a fixed speed cap ``sqrt(hi / alpha_2)`` (the commanded speed is
+already under it); only a speed limit that knows the advance speed (the vehicle's
+velocity, as a DVL gives it) keeps ``F_act <= hi``. Without ``thrust_limits`` (default)
+the model is the paper's.
 
 References
 ----------
@@ -104,6 +115,16 @@ from models.thrusters.params import ThrusterParams
 from models.thrusters.steady_state import SteadyState, newton_speed
 
 __all__ = ["HealeyThruster", "ThrusterOutputs"]
+
+#: Newton steps of the limit speed ``Omega_hi(u)`` from its expansion to second order in
+#: ``u`` (relative thrust error after them below 1e-8 for ``|u_a| <= 2`` m/s at 30-100 %
+#: of ``max_thrust`` for tecnadyne-2010, 7e-4 for odin-27n at 30 %, see the tests).
+_LIMIT_NEWTON_STEPS = 2
+#: Time constant of the speed limiter as a fraction of the thruster's ``time_constant``.
+_GOVERNOR_FRACTION = 0.1
+#: Width of the speed limiter's soft minimum as a fraction of ``eps_i`` (its error, up to
+#: half the width, costs 0.05 % of the limit thrust at ``u = 0``).
+_GOVERNOR_SMOOTHING = 0.1
 
 
 @dataclass(frozen=True)
@@ -215,6 +236,7 @@ class HealeyThruster(ThrusterModel):
             "eps_F",
             "eps_v",
             "eps_i",
+            "time_constant",
         )
         c = {key: self._column(key) for key in keys}
         c["ff"] = ca.DM([1.0 if p.friction_feedforward else 0.0 for p in self.params])
@@ -226,8 +248,8 @@ class HealeyThruster(ThrusterModel):
         dt = ca.SX.sym("dt")
 
         Omega_r = self._reference_speed_expr(F)
-        i_m = self._current_expr(Omega, F, Omega_r)
         T, Q = self._blade_expr(Omega, u)
+        i_m = self._current_expr(Omega, F, Omega_r, self._speed_limit_bounds(Omega, u, Q))
         Omega_dot = (c["torque_constant"] * i_m - c["friction"] * Omega - Q) / c["inertia"]
         V_m = c["resistance"] * i_m + c["emf_constant"] * Omega
         P = V_m * i_m
@@ -273,8 +295,11 @@ class HealeyThruster(ThrusterModel):
         c = self._c
         return F / ca.sqrt(c["alpha2"] * ca.sqrt(F**2 + c["eps_F"] ** 2))
 
-    def _current_expr(self, Omega: Any, F: Any, Omega_r: Any) -> Any:
-        """Eq. 45 (corrected) and the drive's current and voltage limits."""
+    def _current_expr(
+        self, Omega: Any, F: Any, Omega_r: Any, governor: tuple[Any, Any] | None = None
+    ) -> Any:
+        """Eq. 45 (corrected) and the drive's current and voltage limits; ``governor``:
+        the speed limiter's ``(i_lo, i_hi)`` [A] (see :meth:`_speed_limit_bounds`)."""
         c = self._c
         torque_cmd = (
             c["alpha1"] * F
@@ -286,7 +311,59 @@ class HealeyThruster(ThrusterModel):
         emf = c["emf_constant"] * Omega
         i_hi = _soft_min(c["max_current"], (c["max_voltage"] - emf) / c["resistance"], eps)
         i_lo = _soft_max(-c["max_current"], (-c["max_voltage"] - emf) / c["resistance"], eps)
-        return _soft_clip(i_cmd, i_lo, i_hi, eps)
+        i_m = _soft_clip(i_cmd, i_lo, i_hi, eps)
+        if governor is not None:
+            on_lo, on_hi = self._governed_sides()
+            gov_lo, gov_hi = governor
+            eg = _GOVERNOR_SMOOTHING * eps
+            i_m = on_hi * _soft_min(i_m, gov_hi, eg) + (1.0 - on_hi) * i_m
+            i_m = on_lo * _soft_max(i_m, gov_lo, eg) + (1.0 - on_lo) * i_m
+        return i_m
+
+    def _governed_sides(self) -> tuple[ca.DM, ca.DM]:
+        """0/1 per thruster: is the speed limited on the negative / positive side?"""
+        lims = [p.thrust_limits for p in self.params]
+        on_lo = [1.0 if lim is not None and lim[0] < 0.0 else 0.0 for lim in lims]
+        on_hi = [1.0 if lim is not None and lim[1] > 0.0 else 0.0 for lim in lims]
+        return ca.DM(on_lo), ca.DM(on_hi)
+
+    def _speed_limit_bounds(self, Omega: Any, u: Any, Q: Any) -> tuple[Any, Any] | None:
+        """The speed limiter's current bounds ``(i_lo, i_hi)`` [A] (module docstring,
+        *Speed limit*), or ``None`` when no thruster has ``thrust_limits``."""
+        lims = [p.thrust_limits for p in self.params]
+        if all(lim is None for lim in lims):
+            return None
+        c = self._c
+        # A side without a limit gets a harmless target (max_thrust) and weight 0.
+        F_max = [p.max_thrust for p in self.params]
+        sides = (
+            [lim[0] if lim and lim[0] < 0.0 else -f for lim, f in zip(lims, F_max)],
+            [lim[1] if lim and lim[1] > 0.0 else f for lim, f in zip(lims, F_max)],
+        )
+        Om, ua = ca.SX.sym("Omega", self.n), ca.SX.sym("u_a", self.n)
+        T = self._blade_expr(Om, ua)[0]
+        slope = ca.Function("healey_thrust_slope", [Om, ua], [T, ca.diag(ca.jacobian(T, Om))])
+        hold = c["friction"] * Omega + Q  # torque that holds the present speed   [N m]
+        K_g = c["inertia"] / (_GOVERNOR_FRACTION * c["time_constant"])  # [N m s/rad]
+        bounds = []
+        # F_act = A a^2 - B a u - C u^2 + O(u^3 / a), a = 0.7 r Omega (expanding 1 / V)
+        q = 0.5 * c["rho"] * c["duct_area"]
+        s2g, c2g = ca.sin(2.0 * c["pitch"]), ca.cos(2.0 * c["pitch"])
+        A = q * c["C_L"] * s2g
+        B = q * (2.0 * c["C_L"] * c2g + c["C_D"] * (1.0 - c2g))
+        C = q * s2g * (1.5 * c["C_L"] - 2.0 * c["C_D"])
+        bounds = []
+        for side in sides:
+            F_lim = ca.DM(side)
+            sg = ca.sign(F_lim)  # F_act is odd in (Omega, u): solve for |F_lim| at sg u
+            us = sg * u
+            a = (B * us + ca.sqrt(B**2 * us**2 + 4.0 * A * (C * us**2 + sg * F_lim))) / (2 * A)
+            Om_lim = sg * a / (0.7 * c["radius"])
+            for _ in range(_LIMIT_NEWTON_STEPS):  # Newton on F_act(Omega, u) = F_lim
+                T_k, dT_k = slope(Om_lim, u)
+                Om_lim = Om_lim - (T_k - F_lim) / dT_k
+            bounds.append((hold + K_g * (Om_lim - Omega)) / c["torque_constant"])
+        return bounds[0], bounds[1]
 
     def _blade_expr(self, Omega: Any, u: Any) -> tuple[Any, Any]:
         """Eqs. 48-49 with the four-quadrant sinusoidal lift and drag (module docstring)."""

@@ -100,6 +100,12 @@ class ThrusterParams:
         ``eps_F`` [N], ``eps_v`` [m/s], ``eps_i`` [A] of the smooth sign/abs/clip;
         ``None``: ``1e-4 max_thrust``, ``1e-3 * 0.7 r Omega_max``, ``0.02 max_current``
         (effective values: the properties ``eps_F``, ``eps_v``, ``eps_i``).
+    thrust_limits
+        ``(lo, hi)`` [N], ``lo <= 0 <= hi``, ``lo < hi``: the drive limits the propeller
+        speed so that the delivered thrust stays inside them at the present inflow (the
+        Healey model's speed limit, see :mod:`models.thrusters.healey`). ``None``
+        (default): no speed limit, only the current and voltage limits. The simulator
+        sets it to the robot's actuator limits.
     """
 
     name: str
@@ -125,6 +131,7 @@ class ThrusterParams:
     smoothing_thrust: float | None = None
     smoothing_speed: float | None = None
     smoothing_current: float | None = None
+    thrust_limits: tuple[float, float] | None = None
     notes: str = field(default="", compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -157,6 +164,8 @@ class ThrusterParams:
         ):
             if getattr(self, key) is not None:
                 self._check(key, getattr(self, key), "(0, inf) or None", lambda v: v > 0.0)
+        if self.thrust_limits is not None:
+            self._check_thrust_limits()
         # The rated point must be reachable inside the drive limits.
         i_max_thrust = self.steady_current(self.max_thrust)
         if i_max_thrust >= self.max_current:
@@ -181,6 +190,19 @@ class ThrusterParams:
             raise RobotDescriptionError(
                 f"thruster {self.name!r}: {key} = {value!r} is out of range; allowed {allowed}",
                 field=f"thruster_params.{key}",
+            )
+
+    def _check_thrust_limits(self) -> None:
+        lim = self.thrust_limits
+        try:
+            lo, hi = (float(v) for v in lim)  # type: ignore[union-attr]
+        except (TypeError, ValueError):
+            lo = hi = math.nan
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= 0.0 <= hi and lo < hi):
+            raise RobotDescriptionError(
+                f"thruster {self.name!r}: thrust_limits = {lim!r} is out of range; allowed "
+                "(lo, hi) [N] with lo <= 0 <= hi, lo < hi, or None",
+                field="thruster_params.thrust_limits",
             )
 
     # -- derived quantities ---------------------------------------------------------------
@@ -327,7 +349,9 @@ def _read_preset(path: Path) -> ThrusterParams:
         required = f.default is dataclasses.MISSING
         if not required and not r.has(f.name):
             continue
-        if f.type == "bool":
+        if f.name == "thrust_limits":
+            values[f.name] = tuple(float(v) for v in r.limits(f.name))
+        elif f.type == "bool":
             values[f.name] = r.boolean(f.name)
         elif f.type == "str":
             values[f.name] = r.string(f.name)

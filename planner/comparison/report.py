@@ -39,6 +39,8 @@ TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("drag_int_Ns", "drag_norm_integral", "sim"),
     ("peak/limit", "thrust_peak_ratio_max", "sim"),
     ("t_sat_s", "time_at_saturation_total", "sim"),
+    ("t_lim_s", "delivered_at_limit_time_total", "sim"),
+    ("n_lim", "delivered_at_limit_count_total", "sim"),
     ("veh_acc_max", "vehicle_peak_acceleration", "sim"),
     ("veh_speed_max", "vehicle_peak_speed", "sim"),
     ("wall/sim", "wall_time_ratio", "sim"),
@@ -179,7 +181,9 @@ def report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> s
         "columns: plan_time_s planning wall time [s]; plan_peak/limit the plan's "
         "feedforward peak |F|/limit; ee_rms_m, ee_max_m closed-loop end-effector error "
         "[m]; energy_J electrical energy [J]; drag_int_Ns int |D w| dt [N s]; peak/limit "
-        "delivered peak |F|/limit; t_sat_s time any healthy actuator is saturated [s]; "
+        "delivered peak |F|/limit; t_sat_s time any healthy actuator's command is "
+        "saturated [s]; t_lim_s time any healthy actuator delivers its physical limit "
+        "(within 1 %) [s], n_lim how often (episodes, all actuators); "
         "veh_acc_max, veh_speed_max vehicle peak linear acceleration [m/s^2] and speed "
         "[m/s]; wall/sim simulation wall time / simulated time.",
     ]

@@ -10,6 +10,7 @@ Continuous right-hand side::
     F_c   = mask * clip(F_cmd, F_min, F_max)                 (p,)
     u_a   = E_t^T nu                                        (p_t,) axial inflow [m/s]
     F_t   = mask_t * thruster_output(s, F_c,t, u_a)          (p_t,) delivered thrust [N]
+                  (Healey: the drive limits its speed so that F_t stays in the limits)
     tau   = E [F_t; F_c,j]                                   (6+n,)
     w'    = M(q)^-1 (tau - bias(q, w))                       plant (perturbed) model
     q'    = B(q) w
@@ -139,12 +140,16 @@ def build_plant(
     """Build the plant of ``robot`` (its model ``dyn``) with the ``thrusters`` model, one
     period being ``n_sub`` RK4 steps of ``dt`` [s]."""
     nd, pt, p = robot.n_dof, robot.n_thrusters, robot.n_actuators
-    params = [ThrusterParams.preset(t.model) for t in robot.thrusters]
+    lim = np.asarray(robot.actuator_limits)
+    # The actuator limits are the physical ones: the Healey drive limits its speed to them.
+    params = [
+        replace(ThrusterParams.preset(t.model), thrust_limits=(float(lo), float(hi)))
+        for t, (lo, hi) in zip(robot.thrusters, lim[:pt])
+    ]
     model = make_thruster_model(thrusters, params, pt)
     ns = model.n_states
     E = ca.DM(np.asarray(robot.allocation_matrix))
     Et = ca.DM(np.asarray(robot.thruster_matrix))  # (6, p_t)
-    lim = np.asarray(robot.actuator_limits)
     lo, hi = ca.DM(lim[:, 0]), ca.DM(lim[:, 1])
     f = dyn.functions
 

@@ -12,6 +12,9 @@ import numpy as np
 __all__ = ["Rollout", "metrics_of", "rollout_metrics"]
 
 _SAT_TOL = 1e-3  # relative: |F| >= (1 - tol) |limit| counts as saturated
+#: Relative band of the delivered force counted as "at the limit": ``|F_delivered| >= (1 -
+#: tol) |limit|`` (the Healey drive's speed limit settles 0.06-0.1 % under the limit).
+DELIVERED_AT_LIMIT_TOL = 1e-2
 
 
 @dataclass(frozen=True)
@@ -101,7 +104,11 @@ def rollout_metrics(ro: Rollout, plant_mask: np.ndarray | None = None) -> dict:
     ``vehicle_peak_speed`` [m/s], ``vehicle_peak_acceleration`` [m/s^2] (true, linear),
     ``vehicle_peak_angular_acceleration`` [rad/s^2]; ``failed_delivered_max`` (max
     ``|F_delivered|`` of failed actuators after their fault, must be 0); ``command_outside_bounds``
-    (largest excursion of ``F_cmd`` beyond the limits [N]).
+    (largest excursion of ``F_cmd`` beyond the limits [N]); per actuator
+    ``delivered_at_limit_time`` [s] and ``delivered_at_limit_count`` (how long and how
+    often -- separate episodes -- the *delivered* force sat at the physical limit,
+    ``|F_delivered| >= (1 - 1e-2) |limit|``, healthy actuators only), with
+    ``delivered_at_limit_time_total`` (any actuator) and ``delivered_at_limit_count_total``.
     """
     return metrics_of({f.name: getattr(ro, f.name) for f in fields(ro)}, plant_mask)
 
@@ -134,6 +141,10 @@ def metrics_of(rollout_fields: Mapping[str, Any], plant_mask: np.ndarray | None 
         ((hi > 0) & (Fc >= (1 - _SAT_TOL) * hi)) | ((lo < 0) & (Fc <= (1 - _SAT_TOL) * lo))
     )
     t_sat = (sat * dt[:, None]).sum(axis=0)
+    band = 1.0 - DELIVERED_AT_LIMIT_TOL
+    at_lim = healthy & (((hi > 0) & (Fd >= band * hi)) | ((lo < 0) & (Fd <= band * lo)))
+    t_lim = (at_lim * dt[:, None]).sum(axis=0)
+    episodes = np.sum(at_lim & ~np.vstack([np.zeros_like(at_lim[:1]), at_lim[:-1]]), axis=0)
     mask = ctrl_mask if plant_mask is None else plant_mask
     failed = mask < 0.5
     failed_max = float(np.max(np.abs(Fd[failed]))) if failed.any() else 0.0
@@ -158,6 +169,10 @@ def metrics_of(rollout_fields: Mapping[str, Any], plant_mask: np.ndarray | None 
             np.nanmax(np.linalg.norm(w_dot[:, 3:6], axis=1))
         ),
         "vehicle_acceleration_integral": float(np.nansum(np.sum(w_dot[:, :3] ** 2, axis=1) * dt)),
+        "delivered_at_limit_time": {n: float(v) for n, v in zip(names, t_lim)},
+        "delivered_at_limit_time_total": float((at_lim.any(axis=1) * dt).sum()),
+        "delivered_at_limit_count": {n: int(v) for n, v in zip(names, episodes)},
+        "delivered_at_limit_count_total": int(episodes.sum()),
         "failed_delivered_max": failed_max,
         "command_outside_bounds": float(max(0.0, np.nanmax(over))),
     }
