@@ -106,8 +106,9 @@ def test_allocation_inside_bounds(paper_robot, faulted_plan):
 # Delivered Healey thrust against the physical (actuator) limits on the faulted square
 # (udmp-closed-form, plan peak 6 x limit, noise, 10 % model error), whole 12.5 s: before
 # the drive limited its speed, peak delivered / limit 1.066 (T2, the vehicle moving
-# against its thrust); with the limit 1.0003 (the governor's 10 ms lag as the inflow
-# changes).
+# against its thrust); with the limit 1.0002 (the speed limiter's 5 ms lag while the
+# inflow changes; 1.0011 on square-case1, the vehicle accelerating at 1.07 m/s^2
+# against T4).
 DELIVERED_OVER_LIMIT = 1e-3  # relative
 
 

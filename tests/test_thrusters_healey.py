@@ -176,6 +176,8 @@ def test_speed_limit_keeps_delivered_thrust_inside_limits(name):
     free = HealeyThruster(p0, F.size).steady_state(F, U)
     assert np.all(free.thrust[(F == hi) & (U == -1.0)] > 1.03 * hi)
     assert np.all(free.thrust[(F == lo) & (U == 1.0)] < 1.03 * lo)
+    # the simulator's RK4 step (2 ms) stays well inside the stability limit
+    assert max_stable_dt(HealeyThruster(p, 1)) > 0.01
     # well inside the limits, nothing changes
     inside = (F > 0.5 * lo) & (F < 0.5 * hi)
     np.testing.assert_allclose(

@@ -79,19 +79,22 @@ binds; for the presets the voltage limit binds first, near 1.2 ``max_thrust``.
 Speed limit (``ThrusterParams.thrust_limits``, the simulator sets the robot's limits):
 the drive saturates the **propeller speed** at ``Omega_hi(u) > 0`` (``Omega_lo(u) < 0``),
 where the blade delivers exactly the limit at the present inflow, ``F_act(Omega_hi, u) =
-hi`` (2 Newton steps from the root of its expansion to second order in ``u``). A governor caps
-the current at what holds the speed plus a pull back to the limit, ``i_m' =
-softmin(i_m, [K_f Omega + Q + K_g (Omega_hi(u) - Omega)] / K_t)``, ``K_g = I / (0.1
-T_c)`` (10 times faster than the thrust loop; the soft minimum, of width
-``0.1 eps_i``, errs low). Why the speed
-and not the voltage: the overshoot comes from the inflow at unchanged speed. A thruster
-moving against its own thrust gives more thrust at the same speed (tecnadyne-2010 at the
-speed of 400 N: +2.1 % at ``u_a = -0.1`` m/s, +11 % at -0.5 m/s) while its voltage barely
-moves (218.2 V at ``u_a = 0``, 216.8 V at -0.5 m/s), so a voltage cap set for the limit
-never binds, nor does a fixed speed cap ``sqrt(hi / alpha_2)`` (the commanded speed is
-already under it); only a speed limit that knows the advance speed (the vehicle's
-velocity, as a DVL gives it) keeps ``F_act <= hi``. Without ``thrust_limits`` (default)
-the model is the paper's.
+hi`` (2 Newton steps from the root of its expansion to second order in ``u``). A
+governor caps the current at what holds the speed plus a pull back to the limit,
+``i_m' = softmin(i_m, [K_f Omega + Q + K_g (Omega_hi(u) - Omega)] / K_t)``, ``K_g = I /
+(0.05 T_c)`` (20 times faster than the thrust loop; the soft minimum, of width ``0.1
+eps_i``, errs low). In steady state ``F_act <= hi`` exactly; while the inflow changes the
+speed lags ``Omega_hi(u(t))`` by ``0.05 T_c``, so ``F_act`` can pass ``hi`` by about
+``0.05 T_c |dF_act/du| |du/dt|`` (0.1 % of 400 N at 1 m/s^2 of the vehicle accelerating
+against the thrust). RK4 stays stable up to a step of ~0.014 s with the limit (~0.06 s
+without). Why the speed and not the voltage: the overshoot comes from the inflow at
+unchanged speed. A thruster moving against its own thrust gives more thrust at the same
+speed (tecnadyne-2010 at the speed of 400 N: +2.1 % at ``u_a = -0.1`` m/s, +11 % at -0.5
+m/s) while its voltage barely moves (218.2 V at ``u_a = 0``, 216.8 V at -0.5 m/s), so a
+voltage cap set for the limit never binds, nor does a fixed speed cap ``sqrt(hi /
+alpha_2)`` (the commanded speed is already under it); only a speed limit that knows the
+advance speed (the vehicle's velocity, as a DVL gives it) keeps ``F_act <= hi``. Without
+``thrust_limits`` (default) the model is the paper's.
 
 References
 ----------
@@ -121,7 +124,7 @@ __all__ = ["HealeyThruster", "ThrusterOutputs"]
 #: of ``max_thrust`` for tecnadyne-2010, 7e-4 for odin-27n at 30 %, see the tests).
 _LIMIT_NEWTON_STEPS = 2
 #: Time constant of the speed limiter as a fraction of the thruster's ``time_constant``.
-_GOVERNOR_FRACTION = 0.1
+_GOVERNOR_FRACTION = 0.05
 #: Width of the speed limiter's soft minimum as a fraction of ``eps_i`` (its error, up to
 #: half the width, costs 0.05 % of the limit thrust at ``u = 0``).
 _GOVERNOR_SMOOTHING = 0.1

@@ -90,8 +90,8 @@ class ClosedLoop:
     thrusters
         ``"healey"``, ``"first-order"`` or ``"ideal"``.
     dt
-        Plant RK4 step [s] (default 0.002 s; the Healey model's stability limit is ~0.06 s
-        for the presets, its time constant ~0.1 s).
+        Plant RK4 step [s] (default 0.002 s; the Healey model's stability limit is ~0.014 s
+        for the presets with its speed limit, its time constant ~0.1 s).
     control_dt
         Control period [s], a multiple of ``dt`` (default 0.01 s).
     allocation_backend
