@@ -16,7 +16,7 @@ import numpy as np
 
 from models.errors import SolverError
 
-__all__ = ["PLOTS", "Series", "plot_all", "series_from"]
+__all__ = ["PLOTS", "Series", "plot_all", "pyplot", "series_from"]
 
 _STYLES = ("-", "--", "-.", ":")
 _COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange")
@@ -59,7 +59,9 @@ def series_from(label: str, plan: Any, rollout: Any = None) -> Series:
     return Series(label, plan.t, plan.q, None, plan.ee, plan.ee_ref, plan.t[:-1], plan.F, None)
 
 
-def _plt():
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg backend (headless); a missing matplotlib raises
+    :class:`models.errors.SolverError` saying what to install."""
     try:
         import matplotlib
     except ImportError as e:  # pragma: no cover - depends on the install
@@ -88,7 +90,7 @@ def _style(i: int) -> dict:
 
 def plot_path(series: list[Series], path: str, title: str = "") -> None:
     """Task-space path in the horizontal plane: desired (dashed) vs actual (solid)."""
-    plt = _plt()
+    plt = pyplot()
     n = len(series)
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.2), squeeze=False)
     for ax, s in zip(axes[0], series):
@@ -105,7 +107,7 @@ def plot_path(series: list[Series], path: str, title: str = "") -> None:
 
 def plot_joints(series: list[Series], names: list[str], path: str, title: str = "") -> None:
     """Joint-space trajectories: one panel per coordinate, methods overlaid."""
-    plt = _plt()
+    plt = pyplot()
     nd = series[0].q.shape[1]
     cols = 3
     rows = int(np.ceil(nd / cols))
@@ -136,7 +138,7 @@ def plot_thrust(
     title: str = "",
 ) -> None:
     """Actuator forces against their limits (dotted), fault times marked (red vertical)."""
-    plt = _plt()
+    plt = pyplot()
     p = len(names)
     cols = 4
     rows = int(np.ceil(p / cols))
@@ -162,7 +164,7 @@ def plot_thrust(
 
 def plot_power_energy(series: list[Series], path: str, title: str = "") -> None:
     """Total electrical power [W] and cumulative energy [kJ] over time."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for i, s in enumerate(series):
         if s.power is None:
@@ -183,7 +185,7 @@ def plot_power_energy(series: list[Series], path: str, title: str = "") -> None:
 
 def plot_surge_sway(series: list[Series], path: str, title: str = "") -> None:
     """Vehicle motion: x-y path of the body origin, and x(t), y(t)."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     for i, s in enumerate(series):
         st = _style(i)

@@ -51,7 +51,14 @@ method = "udmp cf"
 at_most = 0.0
 """
 
-PNGS = ("path.png", "joints.png", "thrust.png", "power_energy.png", "surge_sway.png")
+PNGS = (
+    "path.png",
+    "joints.png",
+    "thrust.png",
+    "power_energy.png",
+    "surge_sway.png",
+    "postures.png",
+)
 
 
 @pytest.fixture(scope="module")
@@ -65,9 +72,10 @@ def report(tmp_path_factory):
 
 
 def test_files_written(report):
-    _res, out = report
+    res, out = report
     for name in ("report.txt", "report.json", "metrics.csv", *PNGS):
         assert (out / name).exists(), name
+        assert str(out / name) in res.files, name  # listed in the report's files
 
 
 def test_pngs_are_real_images(report):

@@ -1,6 +1,6 @@
 """``uvms-plan``: the command line, one module per subcommand.
 
-Subcommands: robots, tasks, plan, simulate, compare, batch (modules here, each with
+Subcommands: robots, tasks, plan, simulate, compare, show, batch (modules here, each with
 ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``), and those that other
 installed packages add through the ``uvms_planner.commands`` entry points (a
 :class:`Subcommand` each): ``serve`` and ``request`` come from :mod:`service.cli` that
@@ -34,7 +34,7 @@ class Subcommand(NamedTuple):
 
 def _own() -> list[tuple[str, Subcommand]]:
     """The subcommands of this package, in the order of the help."""
-    from planner.cli import batch, compare, plan, robots, simulate, tasks
+    from planner.cli import batch, compare, plan, robots, show, simulate, tasks
 
     mods = {
         "robots": robots,
@@ -42,6 +42,7 @@ def _own() -> list[tuple[str, Subcommand]]:
         "plan": plan,
         "simulate": simulate,
         "compare": compare,
+        "show": show,
         "batch": batch,
     }
     return [(n, Subcommand(m.HELP, m.add_arguments, m.run)) for n, m in mods.items()]

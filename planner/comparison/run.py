@@ -2,8 +2,10 @@
 check the claims, write the report.
 
 The report folder gets ``report.txt`` (the printed table and the claims), ``report.json``
-(the same table, the claims, every metric), ``metrics.csv`` (the table) and the PNGs of
-:mod:`planner.plots`. A method that fails (planning or simulation) is a row with status
+(the same table, the claims, every metric), ``metrics.csv`` (the table), the PNGs of
+:mod:`planner.plots` and ``postures.png`` (:func:`planner.drawing.posture_strip`: the
+robot at 6 instants of every method's plan, one row per method, bodies in contact in
+magenta). A method that fails (planning or simulation) is a row with status
 ``failed`` (or ``sim-failed``) and its error message, not a crash.
 """
 
@@ -25,11 +27,15 @@ from planner.comparison.report import (
     write_report_files,
 )
 from planner.comparison.scenarios import Scenario, load_scenario
+from planner.drawing import posture_strip
 from planner.plan_result import Plan
 from planner.plots import plot_all, series_from
 from planner.simulation import ClosedLoop, Rollout
 
-__all__ = ["Comparison", "run_comparison"]
+__all__ = ["POSTURES", "Comparison", "run_comparison"]
+
+#: File name of the posture strip in a report folder.
+POSTURES = "postures.png"
 
 
 @dataclass(frozen=True)
@@ -131,6 +137,9 @@ def run_comparison(
                 faults=list(faults),
                 title=scn.name,
             )
+            strip = d / POSTURES
+            posture_strip(robot, plans, strip, title=f"{scn.name}: postures over each plan")
+            files.append(str(strip))
     return Comparison(scn, rows, table, tuple(claims), text, tuple(files), plans, rollouts)
 
 
