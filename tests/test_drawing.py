@@ -181,6 +181,8 @@ def test_show_mp4_without_ffmpeg_names_gif(plan_file, tmp_path, monkeypatch, cap
     assert "ffmpeg" in err and ".gif" in err
     assert main(["show", str(plan_file), "--out", str(tmp_path / "a.bmp")]) == 2
     assert ".png" in capsys.readouterr().err
+    assert main(["show", str(plan_file), "--out", str(tmp_path / "a.png"), "--robot", "odin"]) == 2
+    assert "cannot be drawn on robot 'odin'" in capsys.readouterr().err
 
 
 def test_draw_instants_and_strip_report_panels(paper_robot, paper_dyn, tmp_path):

@@ -37,6 +37,13 @@ def _still_path(path: str | os.PathLike) -> Path:
     return out
 
 
+def _save(plt, fig, out: Path, dpi: int) -> None:
+    """Write ``fig`` to ``out`` (folders made) and release it."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+
+
 def draw_instants(
     robot: Robot,
     plan: Plan,
@@ -82,9 +89,7 @@ def draw_instants(
     fig.subplots_adjust(
         left=0.02, right=0.95, top=1 - 0.8 / height, bottom=0.5 / height, wspace=0.12, hspace=0.3
     )
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
+    _save(plt, fig, out, dpi)
     return panels
 
 
@@ -149,7 +154,5 @@ def posture_strip(
     fig.subplots_adjust(
         left=0.03, right=0.99, top=1 - 0.5 / height, bottom=0.35 / height, wspace=0.02, hspace=0.25
     )
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
+    _save(plt, fig, out, dpi)
     return result

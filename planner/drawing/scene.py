@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from models.errors import InvalidRequestError
 from models.geometry import CollisionModel, EnvironmentLayout, hull_shape
 from models.robot import Robot
 from planner.drawing.pose import (
@@ -126,6 +127,12 @@ class Scene:
     """
 
     def __init__(self, robot: Robot, plan: Plan, *, contacts: bool | CollisionModel = True) -> None:
+        if plan.q.shape[1] != robot.n_dof:
+            raise InvalidRequestError(
+                f"robot: a plan for {plan.robot_name!r} ({plan.q.shape[1]} coordinates) "
+                f"cannot be drawn on robot {robot.name!r} ({robot.n_dof} coordinates)",
+                field="robot",
+            )
         self.robot = robot
         self.plan = plan
         self.pose_model = PoseModel(robot)
