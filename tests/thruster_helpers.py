@@ -29,8 +29,10 @@ TOL = {
     "energy_rel": 2e-3,
     # one healey_step call [s] (measured ~22 us for n = 1, ~41 us for n = 8)
     "step_time": 1e-3,
-    # speed limit: steady delivered thrust over the limit, relative (measured < 0: -4e-7)
-    "limit_over": 1e-6,
+    # speed limit: steady delivered thrust over the limit, relative (measured 3.4e-6,
+    # odin-27n limited to 40 % of its rating at 1 m/s of adverse inflow; the limit speed's
+    # iteration error)
+    "limit_over": 1e-5,
     # speed limit: steady thrust short of the limit when the command is beyond it, at
     # u_a <= 0, relative (measured 7.8e-4 at u_a = 0, both presets)
     "limit_reach": 2e-3,

@@ -79,7 +79,7 @@ binds; for the presets the voltage limit binds first, near 1.2 ``max_thrust``.
 Speed limit (``ThrusterParams.thrust_limits``, the simulator sets the robot's limits):
 the drive saturates the **propeller speed** at ``Omega_hi(u) > 0`` (``Omega_lo(u) < 0``),
 where the blade delivers exactly the limit at the present inflow, ``F_act(Omega_hi, u) =
-hi`` (2 Newton steps from the root of its expansion to second order in ``u``). A
+hi`` (2 chord steps from the root of its expansion to second order in ``u``). A
 governor caps the current at what holds the speed plus a pull back to the limit,
 ``i_m' = softmin(i_m, [K_f Omega + Q + K_g (Omega_hi(u) - Omega)] / K_t)``, ``K_g = I /
 (0.05 T_c)`` (20 times faster than the thrust loop; the soft minimum, of width ``0.1
@@ -119,10 +119,11 @@ from models.thrusters.steady_state import SteadyState, newton_speed
 
 __all__ = ["HealeyThruster", "ThrusterOutputs"]
 
-#: Newton steps of the limit speed ``Omega_hi(u)`` from its expansion to second order in
-#: ``u`` (relative thrust error after them below 1e-8 for ``|u_a| <= 2`` m/s at 30-100 %
-#: of ``max_thrust`` for tecnadyne-2010, 7e-4 for odin-27n at 30 %, see the tests).
-_LIMIT_NEWTON_STEPS = 2
+#: Iterations for the limit speed ``Omega_hi(u)`` from the root of its expansion to second
+#: order in ``u`` (exact residual, the expansion's slope): relative thrust error after
+#: them at 30-100 % of ``max_thrust``: 7e-6 for tecnadyne-2010 at ``|u_a| <= 2`` m/s,
+#: 2e-5 for odin-27n at ``|u_a| <= 1`` m/s (a third step costs 15 % more plant time).
+_LIMIT_STEPS = 2
 #: Time constant of the speed limiter as a fraction of the thruster's ``time_constant``.
 _GOVERNOR_FRACTION = 0.05
 #: Width of the speed limiter's soft minimum as a fraction of ``eps_i`` (its error, up to
@@ -343,13 +344,10 @@ class HealeyThruster(ThrusterModel):
             [lim[0] if lim and lim[0] < 0.0 else -f for lim, f in zip(lims, F_max)],
             [lim[1] if lim and lim[1] > 0.0 else f for lim, f in zip(lims, F_max)],
         )
-        Om, ua = ca.SX.sym("Omega", self.n), ca.SX.sym("u_a", self.n)
-        T = self._blade_expr(Om, ua)[0]
-        slope = ca.Function("healey_thrust_slope", [Om, ua], [T, ca.diag(ca.jacobian(T, Om))])
         hold = c["friction"] * Omega + Q  # torque that holds the present speed   [N m]
         K_g = c["inertia"] / (_GOVERNOR_FRACTION * c["time_constant"])  # [N m s/rad]
-        bounds = []
         # F_act = A a^2 - B a u - C u^2 + O(u^3 / a), a = 0.7 r Omega (expanding 1 / V)
+        r07 = 0.7 * c["radius"]
         q = 0.5 * c["rho"] * c["duct_area"]
         s2g, c2g = ca.sin(2.0 * c["pitch"]), ca.cos(2.0 * c["pitch"])
         A = q * c["C_L"] * s2g
@@ -359,13 +357,12 @@ class HealeyThruster(ThrusterModel):
         for side in sides:
             F_lim = ca.DM(side)
             sg = ca.sign(F_lim)  # F_act is odd in (Omega, u): solve for |F_lim| at sg u
-            us = sg * u
-            a = (B * us + ca.sqrt(B**2 * us**2 + 4.0 * A * (C * us**2 + sg * F_lim))) / (2 * A)
-            Om_lim = sg * a / (0.7 * c["radius"])
-            for _ in range(_LIMIT_NEWTON_STEPS):  # Newton on F_act(Omega, u) = F_lim
-                T_k, dT_k = slope(Om_lim, u)
-                Om_lim = Om_lim - (T_k - F_lim) / dT_k
-            bounds.append((hold + K_g * (Om_lim - Omega)) / c["torque_constant"])
+            us, F_abs = sg * u, sg * F_lim
+            a = (B * us + ca.sqrt(B**2 * us**2 + 4.0 * A * (C * us**2 + F_abs))) / (2.0 * A)
+            for _ in range(_LIMIT_STEPS):  # the exact residual, the expansion's slope
+                T_k = sg * self._blade_expr(sg * a / r07, u)[0]
+                a = a - (T_k - F_abs) / (2.0 * A * a - B * us)
+            bounds.append((hold + K_g * (sg * a / r07 - Omega)) / c["torque_constant"])
         return bounds[0], bounds[1]
 
     def _blade_expr(self, Omega: Any, u: Any) -> tuple[Any, Any]:
