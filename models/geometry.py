@@ -338,6 +338,16 @@ class CollisionModel:
         inside = ca.fmin(ca.fmax(ca.fmax(E[0, :], E[1, :]), E[2, :]), 0)
         return _norm(ca.fmax(E, 0)) + inside
 
+    def _hull_curvature_radius(self) -> float:
+        """Smallest radius of curvature of the hull surface [m] (0 for a box's edges)."""
+        h = self.hull
+        if h.kind == "ellipsoid":
+            a = np.sort(np.asarray(h.size, dtype=float))
+            return float(a[0] ** 2 / a[2])
+        if h.kind == "capsule":
+            return float(h.size[1])
+        return 0.0
+
     def _hull_support(self, n: Any, R_nb: Any, p_nb: Any) -> Any:
         """``max_{x in hull} n . x`` for a NED unit vector ``n``."""
         h = self.hull
@@ -373,21 +383,33 @@ class CollisionModel:
         def along(a: Any, b: Any, s: np.ndarray) -> Any:
             return ca.repmat(a, 1, len(s)) + ca.mtimes(b - a, ca.DM(s).T)
 
+        # Between two samples ``h`` apart the distance along a segment can dip below the
+        # samples' by at most ``h^2 / (8 rho)``, ``rho`` the smallest radius of curvature of
+        # what it passes (the distance to a convex body has curvature <= 1 / rho there): the
+        # NLP's rows (not exact) keep that margin too, so the clearance holds between them.
+        rho_hull = self._hull_curvature_radius()
+
+        def dip(h: float, rho: float) -> float:
+            return 0.0 if exact else h * h / (8.0 * rho) if rho > 0 else 0.5 * h
+
         # links against the hull
         if hull:
             for i, (a, b) in enumerate(links):
-                s = s_all
+                length = robot.joints[i].link.length
+                s0 = 0.0
                 if i == 0:  # the part next to the mount, which sits on the hull
-                    keep = (2.0 * radii[0] + MOUNT_ALLOWANCE) / robot.joints[0].link.length
-                    s = s_all[s_all >= min(keep, 1.0)]
-                if len(s):
-                    d = self._hull_points(along(a, b, s), R_nb, p_nb, exact)
-                    add(d - radii[i] - clearance, f"{names_j[i]} / hull")
+                    s0 = min((2.0 * radii[0] + MOUNT_ALLOWANCE) / length, 1.0)
+                s = np.linspace(s0, 1.0, samples)
+                d = self._hull_points(along(a, b, s), R_nb, p_nb, exact)
+                margin = dip((1.0 - s0) * length / (samples - 1), rho_hull)
+                add(d - radii[i] - clearance - margin, f"{names_j[i]} / hull")
         # non-adjacent links
         for i in range(len(links)):
             for j in range(i + 2, len(links)):
                 d = segment_distance(along(*links[i], s_all), *links[j])
-                add(d - radii[i] - radii[j] - clearance, f"{names_j[i]} / {names_j[j]}")
+                h = robot.joints[i].link.length / (samples - 1)
+                margin = dip(h, radii[i] + radii[j])
+                add(d - radii[i] - radii[j] - clearance - margin, f"{names_j[i]} / {names_j[j]}")
         # seabed: n . x <= d for every body
         if seabed:
             o = off["seabed"]

@@ -136,9 +136,8 @@ def test_link_against_hull_rows_match_brute_force(paper_robot, paper_dyn):
         for i, j in enumerate(paper_robot.joints):
             rows = [k for k, n in enumerate(cm.fine_names) if n == f"{j.name} link / hull"]
             lo, hi = ends[i]
-            s = np.linspace(0.0, 1.0, 41)
-            if i == 0:
-                s = s[s >= min((2 * j.link.radius + 0.2) / j.link.length, 1.0)]
+            s0 = min((2 * j.link.radius + 0.2) / j.link.length, 1.0) if i == 0 else 0.0
+            s = np.linspace(s0, 1.0, 41)
             pts = lo + s[:, None] * (hi - lo) - q[:3]
             brute = np.array([np.min(np.linalg.norm(surface - x, axis=1)) for x in pts])
             inside = np.sum((pts / a) ** 2, axis=1) < 1
