@@ -17,6 +17,7 @@ from models.errors import (
     SolverError,
     UnknownNameError,
     UVMSPlannerError,
+    WeakAuthorityWarning,
 )
 from models.hydrodynamics import lamb_k_factors
 from models.modal import ModalAnalysis, modal_analysis
@@ -53,6 +54,7 @@ __all__ = [
     "UVMSPlannerError",
     "UnknownNameError",
     "Vehicle",
+    "WeakAuthorityWarning",
     "lamb_k_factors",
     "list_robots",
     "list_thruster_presets",

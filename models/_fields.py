@@ -8,11 +8,13 @@ robot files (``RobotDescriptionError``) and requests (``InvalidRequestError``).
 from __future__ import annotations
 
 import math
+import reprlib
 from collections.abc import Iterable, Mapping
 from typing import Any
 
 import numpy as np
 
+from models.declared import NAME_RE, fmt
 from models.errors import UVMSPlannerError
 
 __all__ = ["FieldReader"]
@@ -95,21 +97,41 @@ class FieldReader:
             )
 
     # -- typed readers ---------------------------------------------------------------
-    def string(self, key: str, default: str | None = None, choices: Iterable[str] = ()) -> str:
+    def string(
+        self,
+        key: str,
+        default: str | None = None,
+        choices: Iterable[str] = (),
+        max_length: int = 1000,
+    ) -> str:
         value = self.raw(key, default)
         if value is None:
             self.fail(self.field(key), "is required (a string)")
         if not isinstance(value, str):
-            self.fail(self.field(key), f"must be a string, got {value!r}")
+            self.fail(self.field(key), f"must be a string, got {_short(value)}")
         choices = list(choices)
         if choices and value not in choices:
-            self.fail(self.field(key), f"must be one of {choices}, got {value!r}")
+            self.fail(self.field(key), f"must be one of {choices}, got {_short(value)}")
+        if len(value) > max_length:
+            self.fail(self.field(key), f"has {len(value)} characters; at most {max_length}")
+        return value
+
+    def name(self, key: str) -> str:
+        """A name: 1-64 characters ``[A-Za-z0-9_.-]`` starting with a letter or digit (never
+        empty, never a path)."""
+        value = self.string(key)
+        if not NAME_RE.fullmatch(value):
+            self.fail(
+                self.field(key),
+                "must be a name of 1-64 characters [A-Za-z0-9_.-] starting with a letter or "
+                f"digit, got {_short(value)}",
+            )
         return value
 
     def boolean(self, key: str, default: bool | None = None) -> bool:
         value = self.raw(key, default)
         if not isinstance(value, bool):
-            self.fail(self.field(key), f"must be true or false, got {value!r}")
+            self.fail(self.field(key), f"must be true or false, got {_short(value)}")
         return value
 
     def number(
@@ -136,14 +158,17 @@ class FieldReader:
         strict_min: bool = False,
     ) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail(field, f"must be a number{_range(min, max, strict_min)}, got {value!r}")
-        value = float(value)
+            self.fail(field, f"must be a number{_range(min, max, strict_min)}, got {_short(value)}")
+        try:
+            value = float(value)
+        except OverflowError:  # an integer past 1e308
+            value = math.inf
         if not math.isfinite(value):
-            self.fail(field, f"must be finite, got {value!r}")
+            self.fail(field, f"must be finite, got {fmt(value)}")
         if min is not None and (value < min or (strict_min and value <= min)):
-            self.fail(field, f"must be {_range(min, max, strict_min).strip()}, got {value!r}")
+            self.fail(field, f"must be {_range(min, max, strict_min).strip()}, got {fmt(value)}")
         if max is not None and value > max:
-            self.fail(field, f"must be {_range(min, max, strict_min).strip()}, got {value!r}")
+            self.fail(field, f"must be {_range(min, max, strict_min).strip()}, got {fmt(value)}")
         return value
 
     def array(
@@ -154,11 +179,12 @@ class FieldReader:
         *,
         min: float | None = None,
         max: float | None = None,
+        abs_max: float | None = None,
     ) -> np.ndarray:
         value = self.raw(key, default)
         if value is None:
             self.fail(self.field(key), f"is required (an array of shape {list(shape)})")
-        return self.check_array(self.field(key), value, shape, min=min, max=max)
+        return self.check_array(self.field(key), value, shape, min=min, max=max, abs_max=abs_max)
 
     def check_array(
         self,
@@ -168,56 +194,91 @@ class FieldReader:
         *,
         min: float | None = None,
         max: float | None = None,
+        abs_max: float | None = None,
     ) -> np.ndarray:
+        """``value`` as a float array of ``shape``; entries in ``[min, max]`` and within
+        ``+-abs_max`` (each bound optional); errors name the first offending entry."""
         try:
             arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            self.fail(field, f"must be a numeric array of shape {list(shape)}, got {value!r}")
+        except (TypeError, ValueError, OverflowError, RecursionError):
+            self.fail(field, f"must be a numeric array of shape {list(shape)}, got {_short(value)}")
         if arr.shape != tuple(shape):
             self.fail(field, f"must have shape {list(shape)}, got shape {list(arr.shape)}")
-        if not np.all(np.isfinite(arr)):
-            self.fail(field, "must contain only finite numbers (no NaN/Inf)")
-        if min is not None and np.any(arr < min):
-            self.fail(field, f"entries must be >= {min}, got {arr.tolist()}")
-        if max is not None and np.any(arr > max):
-            self.fail(field, f"entries must be <= {max}, got {arr.tolist()}")
+        for bad, rule in (
+            (~np.isfinite(arr), "must be finite"),
+            (arr < min if min is not None else None, f"must be >= {fmt(min)}"),
+            (arr > max if max is not None else None, f"must be <= {fmt(max)}"),
+            (
+                np.abs(arr) > abs_max if abs_max is not None else None,
+                f"must be within [{fmt(-abs_max)}, {fmt(abs_max)}]" if abs_max else "",
+            ),
+        ):
+            if bad is not None and np.any(bad):
+                index = np.unravel_index(int(np.flatnonzero(bad)[0]), arr.shape)
+                where = "".join(f"[{int(i)}]" for i in index)
+                self.fail(field, f"entry {where} = {fmt(float(arr[index]))} {rule}")
         return arr
 
-    def limits(self, key: str, default: Any = None) -> np.ndarray:
-        """A ``[min, max]`` pair with finite ``min < max``."""
+    def limits(
+        self, key: str, default: Any = None, *, abs_max: float = math.inf, min_span: float = 0.0
+    ) -> np.ndarray:
+        """A ``[min, max]`` pair with finite ``min < max``, ``max - min >= min_span`` and
+        both within ``+-abs_max``."""
         value = self.raw(key, default)
         fld = self.field(key)
         try:
             arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError, RecursionError):
             arr = None
         if arr is None or arr.shape != (2,) or not np.all(np.isfinite(arr)) or not arr[0] < arr[1]:
-            self.fail(fld, f"must be [min, max] with finite min < max, got {value!r}")
+            self.fail(fld, f"must be [min, max] with finite min < max, got {_short(value)}")
+        if np.abs(arr).max() > abs_max or arr[1] - arr[0] < min_span:
+            self.fail(
+                fld,
+                f"[{fmt(float(arr[0]))}, {fmt(float(arr[1]))}] is out of range: min < max "
+                f"must lie within [{fmt(-abs_max)}, {fmt(abs_max)}] and max - min be at "
+                f"least {fmt(min_span)}",
+            )
         return arr
 
-    def angle_array(self, key: str, shape: tuple[int, ...], default: Any = None) -> np.ndarray:
-        """Angles in radians under ``key`` or in degrees under ``key + '_deg'``."""
+    def angle_array(
+        self, key: str, shape: tuple[int, ...], default: Any = None, *, abs_max: float = 2 * math.pi
+    ) -> np.ndarray:
+        """Angles in radians under ``key`` or in degrees under ``key + '_deg'``, each within
+        ``+-abs_max`` [rad]."""
         deg_key = key + "_deg"
         if self.has(key) and self.has(deg_key):
             self.fail(self.field(deg_key), f"give either {key!r} (rad) or {deg_key!r}, not both")
         if self.has(deg_key):
-            return np.deg2rad(self.array(deg_key, shape))
-        return self.array(key, shape, default)
+            return np.deg2rad(self.array(deg_key, shape, abs_max=math.degrees(abs_max)))
+        return self.array(key, shape, default, abs_max=abs_max)
 
-    def angle(self, key: str, default: float | None = None) -> float:
+    def angle(
+        self, key: str, default: float | None = None, *, abs_max: float = 2 * math.pi
+    ) -> float:
+        """An angle in radians under ``key`` or in degrees under ``key + '_deg'``, within
+        ``+-abs_max`` [rad]."""
         deg_key = key + "_deg"
         if self.has(key) and self.has(deg_key):
             self.fail(self.field(deg_key), f"give either {key!r} (rad) or {deg_key!r}, not both")
         if self.has(deg_key):
-            return math.radians(self.number(deg_key))
-        return self.number(key, default)
+            deg = math.degrees(abs_max)
+            return math.radians(self.number(deg_key, min=-deg, max=deg))
+        return self.number(key, default, min=-abs_max, max=abs_max)
+
+
+def _short(value: Any) -> str:
+    """A bounded repr of ``value`` for a message: a few levels and items only (a
+    10,000-deep list has no repr)."""
+    short = reprlib.Repr()
+    short.maxlevel, short.maxlist, short.maxstring, short.maxother = 3, 8, 48, 48
+    return short.repr(value)
 
 
 def _range(min: float | None, max: float | None, strict_min: bool) -> str:
-    if min is None and max is None:
-        return ""
-    if max is None:
-        return f" {'>' if strict_min else '>='} {min}"
-    if min is None:
-        return f" <= {max}"
-    return f" in [{min}, {max}]"
+    parts = []
+    if min is not None:
+        parts.append(f"{'>' if strict_min else '>='} {fmt(min)}")
+    if max is not None:
+        parts.append(f"<= {fmt(max)}")
+    return " " + " and ".join(parts) if parts else ""

@@ -13,6 +13,9 @@ can act on them.
     ├── SolverError             a numerical backend failed
     │   └── PlanningTimeout     the time budget ran out
     └── PlanFileError           a plan file of another version, or corrupt
+
+One warning, for a robot description that loads but is doubtful:
+:class:`WeakAuthorityWarning` (a thruster set with little authority in some direction).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ __all__ = [
     "SolverError",
     "UVMSPlannerError",
     "UnknownNameError",
+    "WeakAuthorityWarning",
 ]
 
 
@@ -98,3 +102,9 @@ class PlanFileError(UVMSPlannerError):
     """A plan file is corrupt or of another format version."""
 
     code = "invalid_plan_file"
+
+
+class WeakAuthorityWarning(UserWarning):
+    """A robot's thrusters reach every body-frame direction, but some only weakly (the
+    smallest singular value of the thruster matrix is below ``models.ranges.MIN_AUTHORITY``;
+    the message gives it and the weak direction)."""

@@ -22,6 +22,7 @@ import numpy as np
 from models._arrays import readonly as _frozen
 from models.errors import InvalidRequestError
 from models.hydrodynamics import cylinder_added_mass
+from models.ranges import MAX_ACTUATOR_LIMIT, MIN_LIMIT_SPAN
 from models.thrusters import allocation
 
 __all__ = ["Joint", "Link", "Robot", "Thruster", "Vehicle"]
@@ -313,6 +314,12 @@ def _check_limits(value: Any, fld: str, error_cls: type) -> np.ndarray:
     if arr.shape != (2,) or not np.all(np.isfinite(arr)) or not arr[0] < arr[1]:
         raise error_cls(
             f"{fld}: must be [min, max] with finite min < max, got {value!r}", field=fld
+        )
+    if np.abs(arr).max() > MAX_ACTUATOR_LIMIT or arr[1] - arr[0] < MIN_LIMIT_SPAN:
+        raise error_cls(
+            f"{fld}: [{arr[0]:.4g}, {arr[1]:.4g}] is out of range: min < max must lie within "
+            f"+-{MAX_ACTUATOR_LIMIT:g} and max - min be at least {MIN_LIMIT_SPAN:g} [N or N m]",
+            field=fld,
         )
     return arr
 

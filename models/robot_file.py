@@ -7,6 +7,12 @@ computed), ``[[thrusters]]`` and ``[[joints]]`` (each with a ``[joints.link]``).
 See ``models/presets/paper-uvms.toml`` for a fully commented example; every key is
 documented in the README's robot-file section. Unknown keys are errors. Frames and the
 meaning of every field: :mod:`models.robot`.
+
+Every number has a physical range (:mod:`models.ranges`: masses up to 1e6 kg, offsets up
+to 100 m, ...), names are plain names (``[A-Za-z0-9][A-Za-z0-9_.-]{0,63}``, never a
+path), a thruster's ``model`` is a thruster preset (``models.thrusters.list_presets()``),
+and a thruster set whose matrix has a smallest singular value below
+``ranges.MIN_AUTHORITY`` loads with a :class:`~models.errors.WeakAuthorityWarning`.
 """
 
 from __future__ import annotations
@@ -14,6 +20,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import warnings
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
@@ -21,11 +28,13 @@ from typing import Any
 
 import numpy as np
 
+from models import ranges as R
 from models._arrays import readonly as _frozen
 from models._fields import FieldReader
-from models.errors import RobotDescriptionError, UnknownNameError
+from models.errors import RobotDescriptionError, UnknownNameError, WeakAuthorityWarning
 from models.hydrodynamics import ellipsoid_damping, ellipsoid_inertia, spheroid_added_mass
 from models.robot import Joint, Link, Robot, Thruster, Vehicle
+from models.thrusters.params import list_presets as thruster_presets
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -69,6 +78,10 @@ def load_robot(name_or_path: str | os.PathLike) -> Robot:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise RobotDescriptionError(f"{path.name}: not valid TOML: {exc}", field=None) from exc
+    except RecursionError:  # tomllib parses nested arrays recursively
+        raise RobotDescriptionError(
+            f"{path.name}: not a robot file: arrays or tables nested too deeply", field=None
+        ) from None
     return parse_robot(data, source=path.name)
 
 
@@ -76,15 +89,15 @@ def parse_robot(data: Mapping[str, Any], source: str = "<dict>") -> Robot:
     """Validate a parsed robot description (the TOML tables as a dict)."""
     root = FieldReader(data, "", RobotDescriptionError, source)
     meta = root.sub("robot", required=True)
-    name = meta.string("name")
+    name = meta.name("name")
     description = meta.string("description", "")
     meta.reject_unknown()
 
     env = root.sub("environment")
     rho, g = 1025.0, 9.81
     if env is not None:
-        rho = env.number("water_density", 1025.0, min=0.0, strict_min=True)
-        g = env.number("gravity", 9.81, min=0.0)
+        rho = env.number("water_density", 1025.0, min=R.DENSITY_RANGE[0], max=R.DENSITY_RANGE[1])
+        g = env.number("gravity", 9.81, min=R.GRAVITY_RANGE[0], max=R.GRAVITY_RANGE[1])
         env.reject_unknown()
 
     vehicle = _parse_vehicle(root.sub("vehicle", required=True), rho)
@@ -107,7 +120,7 @@ def parse_robot(data: Mapping[str, Any], source: str = "<dict>") -> Robot:
     default_ee = [joints[-1].link.length, 0.0, 0.0] if joints else [0.0, 0.0, 0.0]
     ee = root.sub("end_effector")
     if ee is not None:
-        ee_offset = ee.array("offset", (3,), default_ee)
+        ee_offset = ee.array("offset", (3,), default_ee, abs_max=R.MAX_LENGTH)
         ee.reject_unknown()
     else:
         ee_offset = np.array(default_ee, dtype=float)
@@ -115,7 +128,7 @@ def parse_robot(data: Mapping[str, Any], source: str = "<dict>") -> Robot:
     home = root.sub("home")
     home_pose = np.zeros(6)
     if home is not None:
-        home_pose[:3] = home.array("position", (3,), [0.0, 0.0, 0.0])
+        home_pose[:3] = home.array("position", (3,), [0.0, 0.0, 0.0], abs_max=R.MAX_POSITION)
         home_pose[3:] = home.angle_array("attitude", (3,), [0.0, 0.0, 0.0])
         home.reject_unknown()
         if abs(home_pose[4]) >= math.pi / 2 - 1e-3:
@@ -141,30 +154,30 @@ def parse_robot(data: Mapping[str, Any], source: str = "<dict>") -> Robot:
 
 
 def _parse_vehicle(r: FieldReader, rho: float) -> Vehicle:
-    mass = r.number("mass", min=0.0, strict_min=True)
+    mass = r.number("mass", min=0.0, max=R.MAX_MASS, strict_min=True)
     shape = r.sub("shape")
     semi_axes = None
     drag_cd = None
     if shape is not None:
         shape.string("type", "ellipsoid", choices=["ellipsoid"])
-        semi_axes = shape.array("semi_axes", (3,), min=0.0)
-        if np.any(semi_axes <= 0):
-            shape.fail(shape.field("semi_axes"), f"must be > 0 m, got {semi_axes.tolist()}")
-        drag_cd = shape.array("drag_coefficients", (3,), [0.2, 0.6, 0.6], min=0.0)
+        semi_axes = shape.array("semi_axes", (3,), min=R.MIN_LENGTH, max=R.MAX_LENGTH)
+        drag_cd = shape.array(
+            "drag_coefficients", (3,), [0.2, 0.6, 0.6], min=0.0, max=R.MAX_COEFFICIENT
+        )
         shape.reject_unknown()
 
     if r.has("volume") and r.has("buoyancy"):
         r.fail(r.field("buoyancy"), "give either volume [m^3] or buoyancy [N], not both")
     if r.has("buoyancy"):
-        volume = r.number("buoyancy", min=0.0) / (rho * 9.81)
+        volume = r.number("buoyancy", min=0.0, max=R.MAX_VOLUME * rho * 9.81) / (rho * 9.81)
     elif r.has("volume"):
-        volume = r.number("volume", min=0.0)
+        volume = r.number("volume", min=0.0, max=R.MAX_VOLUME)
     elif semi_axes is not None:
         volume = 4.0 / 3.0 * math.pi * float(np.prod(semi_axes))
     else:
         r.fail(r.field("volume"), "is required (displaced volume [m^3]) unless a shape is given")
-    r_cg = r.array("center_of_gravity", (3,), [0.0, 0.0, 0.0])
-    r_cb = r.array("center_of_buoyancy", (3,), [0.0, 0.0, 0.0])
+    r_cg = r.array("center_of_gravity", (3,), [0.0, 0.0, 0.0], abs_max=R.MAX_LENGTH)
+    r_cb = r.array("center_of_buoyancy", (3,), [0.0, 0.0, 0.0], abs_max=R.MAX_LENGTH)
 
     if r.has("inertia"):
         inertia = _inertia(r, "inertia")
@@ -204,7 +217,7 @@ def _parse_vehicle(r: FieldReader, rho: float) -> Vehicle:
     if np.min(np.linalg.eigvalsh(0.5 * (linear_damping + linear_damping.T))) < -1e-9:
         r.fail(r.field("linear_damping"), "must be positive semi-definite (dissipative)")
     if r.has("quadratic_damping"):
-        quad = r.array("quadratic_damping", (6,), min=0.0)
+        quad = r.array("quadratic_damping", (6,), min=0.0, max=R.MAX_INERTIA)
     elif drag_cd is not None:
         quad = ellipsoid_damping(semi_axes, drag_cd, rho)
     else:
@@ -223,19 +236,22 @@ def _parse_vehicle(r: FieldReader, rho: float) -> Vehicle:
     )
 
 
+def _as_diagonal(value: Any, n: int) -> Any:
+    """``diag(value)`` for a list of ``n`` numbers, else ``value`` (checked by the caller)."""
+    try:
+        arr = np.asarray(value, dtype=float) if isinstance(value, list) else None
+    except (TypeError, ValueError, OverflowError, RecursionError):
+        return value
+    return np.diag(arr) if arr is not None and arr.shape == (n,) else value
+
+
 def _matrix6(r: FieldReader, key: str, value: Any) -> np.ndarray:
-    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
-    if arr is not None and arr.shape == (6,):
-        arr = np.diag(arr)
-    return r.check_array(r.field(key), value if arr is None else arr, (6, 6))
+    return r.check_array(r.field(key), _as_diagonal(value, 6), (6, 6), abs_max=R.MAX_INERTIA)
 
 
 def _inertia(r: FieldReader, key: str) -> np.ndarray:
-    value = r.raw(key)
-    arr = np.asarray(value, dtype=float) if isinstance(value, list) else None
-    if arr is not None and arr.shape == (3,):
-        arr = np.diag(arr)
-    inertia = r.check_array(r.field(key), value if arr is None else arr, (3, 3))
+    value = _as_diagonal(r.raw(key), 3)
+    inertia = r.check_array(r.field(key), value, (3, 3), abs_max=R.MAX_INERTIA)
     if not np.allclose(inertia, inertia.T, atol=1e-9):
         r.fail(r.field(key), "must be symmetric")
     ev = np.linalg.eigvalsh(inertia)
@@ -247,38 +263,47 @@ def _inertia(r: FieldReader, key: str) -> np.ndarray:
 
 
 def _unit(r: FieldReader, key: str, default: Any = None) -> np.ndarray:
-    v = r.array(key, (3,), default)
+    v = r.array(key, (3,), default, abs_max=2.0)
     norm = float(np.linalg.norm(v))
     if abs(norm - 1.0) > _UNIT_TOL:
         r.fail(r.field(key), f"must be a unit vector (norm 1), got norm {norm:.6g}")
     return v
 
 
+def _actuator_limits(r: FieldReader, key: str, default: Any = None) -> np.ndarray:
+    return r.limits(key, default, abs_max=R.MAX_ACTUATOR_LIMIT, min_span=R.MIN_LIMIT_SPAN)
+
+
 def _parse_thruster(r: FieldReader) -> Thruster:
-    name = r.string("name")
-    position = r.array("position", (3,))
+    name = r.name("name")
+    position = r.array("position", (3,), abs_max=R.MAX_LENGTH)
     direction = _unit(r, "direction")
-    limits = r.limits("limits")
-    model = r.string("model", "tecnadyne-2010")
+    limits = _actuator_limits(r, "limits")
+    model = r.string("model", "tecnadyne-2010", choices=thruster_presets())
     r.reject_unknown()
     return Thruster(name, _frozen(position), _frozen(direction), _frozen(limits), model)
 
 
 def _parse_joint(r: FieldReader, rho: float, first: bool, parent_length: float) -> Joint:
-    name = r.string("name")
+    name = r.name("name")
     if first and not r.has("origin_xyz"):
         r.fail(
             r.field("origin_xyz"),
             "is required for the first joint (the arm's mounting point in the body frame [m])",
         )
-    origin_xyz = r.array("origin_xyz", (3,), [parent_length, 0.0, 0.0])
+    origin_xyz = r.array("origin_xyz", (3,), [parent_length, 0.0, 0.0], abs_max=R.MAX_LENGTH)
     origin_rpy = r.angle_array("origin_rpy", (3,), [0.0, 0.0, 0.0])
     axis = _unit(r, "axis", [0.0, 1.0, 0.0])
     lim_key = "limits_deg" if r.has("limits_deg") else "limits"
-    lim = r.limits(lim_key, [-math.pi, math.pi])
-    limits = np.deg2rad(lim) if lim_key == "limits_deg" else lim
-    torque_limits = r.limits("torque_limits")
-    home = r.angle("home", 0.0)
+    deg = lim_key == "limits_deg"
+    lim = r.limits(
+        lim_key,
+        [-math.pi, math.pi],
+        abs_max=math.degrees(R.MAX_JOINT_ANGLE) if deg else R.MAX_JOINT_ANGLE,
+    )
+    limits = np.deg2rad(lim) if deg else lim
+    torque_limits = _actuator_limits(r, "torque_limits")
+    home = r.angle("home", 0.0, abs_max=R.MAX_JOINT_ANGLE)
     if not limits[0] <= home <= limits[1]:
         r.fail(
             r.field("home"),
@@ -286,21 +311,21 @@ def _parse_joint(r: FieldReader, rho: float, first: bool, parent_length: float) 
             f"{limits[1]:.4g}] rad, got {home:.4g}",
         )
     lr = r.sub("link", required=True)
-    length = lr.number("length", min=0.0, strict_min=True)
-    radius = lr.number("radius", min=0.0, strict_min=True)
-    mass = lr.number("mass", min=0.0, strict_min=True)
-    r_cg = lr.array("center_of_gravity", (3,), [length / 2, 0.0, 0.0])
-    r_cb = lr.array("center_of_buoyancy", (3,), [length / 2, 0.0, 0.0])
+    length = lr.number("length", min=R.MIN_LENGTH, max=R.MAX_LENGTH)
+    radius = lr.number("radius", min=R.MIN_LENGTH, max=R.MAX_LENGTH)
+    mass = lr.number("mass", min=0.0, max=R.MAX_LINK_MASS, strict_min=True)
+    r_cg = lr.array("center_of_gravity", (3,), [length / 2, 0.0, 0.0], abs_max=R.MAX_LENGTH)
+    r_cb = lr.array("center_of_buoyancy", (3,), [length / 2, 0.0, 0.0], abs_max=R.MAX_LENGTH)
     if lr.has("inertia"):
         inertia = _inertia(lr, "inertia")
     else:
         ixx = mass * radius**2 / 2.0
         iyy = mass * (3 * radius**2 + length**2) / 12.0
         inertia = np.diag([ixx, iyy, iyy])
-    volume = lr.number("volume", math.pi * radius**2 * length, min=0.0)
-    c_n = lr.number("normal_drag_coefficient", 1.1, min=0.0)
-    c_a = lr.number("axial_drag_coefficient", 0.1, min=0.0)
-    c_m = lr.number("added_mass_coefficient", 1.0, min=0.0)
+    volume = lr.number("volume", math.pi * radius**2 * length, min=0.0, max=R.MAX_VOLUME)
+    c_n = lr.number("normal_drag_coefficient", 1.1, min=0.0, max=R.MAX_COEFFICIENT)
+    c_a = lr.number("axial_drag_coefficient", 0.1, min=0.0, max=R.MAX_COEFFICIENT)
+    c_m = lr.number("added_mass_coefficient", 1.0, min=0.0, max=R.MAX_COEFFICIENT)
     lr.reject_unknown()
     r.reject_unknown()
     link = Link(
@@ -332,6 +357,18 @@ def _check_authority(robot: Robot, root: FieldReader) -> None:
             "thrusters",
             f"the thrusters span only {rank} of the 6 body-frame force/moment directions; "
             f"no thrust produces {desc} (X,Y,Z forces, K,M,N moments). Add or re-orient thrusters.",
+        )
+    if s[-1] < R.MIN_AUTHORITY:
+        _, _, vt = np.linalg.svd(T.T)
+        labels = ["X", "Y", "Z", "K", "M", "N"]
+        weak = " + ".join(f"{v:.2f} {lab}" for v, lab in zip(vt[-1], labels) if abs(v) > 1e-6)
+        warnings.warn(
+            f"{root.source}: thrusters: the thruster matrix has a smallest singular value of "
+            f"{s[-1]:.4g} (< {R.MIN_AUTHORITY:g}): the direction {weak} needs "
+            f"{1 / s[-1]:.3g} N of thrust per N or N m; check the thruster positions and "
+            "directions",
+            WeakAuthorityWarning,
+            stacklevel=3,
         )
     # Each link must have a mass and volume that are physically sensible.
     for i, j in enumerate(robot.joints):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import math
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -241,3 +242,103 @@ def test_every_public_name_exists():
         module = importlib.import_module(name)
         for public in module.__all__:
             assert hasattr(module, public), f"{name}.{public}"
+
+
+# ------------------------------------------------------------------ ranges and names
+
+
+def _parse(data: dict) -> models.Robot:
+    return models.parse_robot(data, source="bad.toml")
+
+
+@pytest.mark.parametrize(
+    ("where", "value"),
+    [
+        (lambda d: d["robot"], ""),
+        (lambda d: d["robot"], "../../x"),
+        (lambda d: d["robot"], "leg-1\n"),
+        (lambda d: d["thrusters"][3], "a/b"),
+        (lambda d: d["joints"][0], ".hidden"),
+    ],
+    ids=["empty", "path", "newline", "thruster slash", "joint dot"],
+)
+def test_names_are_plain_names(where, value):
+    data = copy.deepcopy(_preset_dict("paper-uvms"))
+    where(data)["name"] = value
+    with pytest.raises(RobotDescriptionError, match="must be a name") as info:
+        _parse(data)
+    assert info.value.field.endswith("name")
+
+
+def test_unknown_thruster_model_refused_at_load_time():
+    data = copy.deepcopy(_preset_dict("paper-uvms"))
+    data["thrusters"][2]["model"] = "bogus"
+    with pytest.raises(RobotDescriptionError, match="tecnadyne-2010") as info:
+        _parse(data)
+    assert info.value.field == "thrusters[2].model"
+
+
+# label: (path to the table, key, value, expected field)
+HUGE = {
+    "vehicle mass": (("vehicle",), "mass", 1e308, "vehicle.mass"),
+    "huge integer": (("vehicle",), "mass", 10**400, "vehicle.mass"),
+    "link mass": (("joints", 1, "link"), "mass", 1e30, "joints[1].link.mass"),
+    "link length": (("joints", 0, "link"), "length", 1e-300, "joints[0].link.length"),
+    "position": (("thrusters", 0), "position", [1e308, 0, 0], "thrusters[0].position"),
+    "limits": (("thrusters", 0), "limits", [-1e300, 1e300], "thrusters[0].limits"),
+    "narrow limits": (("thrusters", 0), "limits", [0.0, 1e-300], "thrusters[0].limits"),
+    "torque limits": (("joints", 0), "torque_limits", [-1e9, 1e9], "joints[0].torque_limits"),
+    "density": (("environment",), "water_density", 1e308, "environment.water_density"),
+    "damping": (("vehicle",), "quadratic_damping", [1e300] * 6, "vehicle.quadratic_damping"),
+    "ee offset": (("end_effector",), "offset", [0, 0, -1e200], "end_effector.offset"),
+}
+
+
+@pytest.mark.parametrize("label", list(HUGE))
+def test_every_number_has_a_physical_range(label):
+    where, key, value, field = HUGE[label]
+    data = copy.deepcopy(_preset_dict("paper-uvms"))
+    table = data
+    for part in where:
+        table = table.setdefault(part, {}) if isinstance(part, str) else table[part]
+    table[key] = value
+    with pytest.raises(RobotDescriptionError, match=r"range|must be") as info:
+        _parse(data)
+    assert info.value.field == field
+
+
+def test_weak_thruster_authority_warns_with_the_number():
+    data = copy.deepcopy(_preset_dict("odin"))
+    for t in data["thrusters"][:4]:  # the vertical thrusters, moved 1 cm from the axis
+        t["position"] = [
+            math.copysign(0.01, t["position"][0]),
+            math.copysign(0.01, t["position"][1]),
+            0.0,
+        ]
+    P = np.array([t["position"] for t in data["thrusters"]])
+    D = np.array([t["direction"] for t in data["thrusters"]])
+    smallest = np.linalg.svd(np.vstack([D.T, np.cross(P, D).T]), compute_uv=False)[-1]
+    assert smallest == pytest.approx(0.02)  # 2 x 2 arms of 1 cm: roll and pitch
+    with pytest.warns(models.WeakAuthorityWarning, match=r"smallest singular value of 0\.02\b"):
+        robot = _parse(data)
+    assert robot.n_thrusters == 8  # a warning, not a refusal
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _parse(_preset_dict("odin"))  # the presets do not warn
+
+
+def test_deeply_nested_arrays_are_our_error(tmp_path):
+    deep = "[" * 10_000 + "1.0" + "]" * 10_000
+    text = (models.robot_file._presets_dir() / "odin.toml").read_text()
+    path = tmp_path / "deep.toml"
+    path.write_text(text.replace("mass = 125.0", f"mass = {deep}", 1))
+    with pytest.raises(RobotDescriptionError, match=r"deep\.toml: .*nested too deeply"):
+        models.load_robot(path)
+    nested: object = 1.0
+    for _ in range(10_000):
+        nested = [nested]
+    data = copy.deepcopy(_preset_dict("odin"))
+    data["vehicle"]["center_of_gravity"] = nested
+    with pytest.raises(RobotDescriptionError) as info:
+        _parse(data)
+    assert info.value.field == "vehicle.center_of_gravity"
