@@ -51,6 +51,7 @@ __all__ = [
     "Name",
     "custom_error",
     "fmt",
+    "full_match",
     "join_path",
     "request_error",
 ]
@@ -64,6 +65,16 @@ KEY_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
 M = TypeVar("M", bound="Declared")
 
 
+def full_match(pattern: str) -> str:
+    """A JSON Schema ``pattern`` that matches whole strings only, in every regex dialect.
+
+    ``^...$`` is not enough: Python's ``re`` (which the ``jsonschema`` package uses) lets
+    ``$`` match before a final newline, so ``"leg-1\\n"`` would pass. The negative
+    lookahead ``(?!\\n)`` after ``$`` refuses it there and is a no-op in ECMA-262.
+    """
+    return "^(?:" + pattern + r")$(?!\n)"
+
+
 def fmt(x: Any) -> str:
     """A number for a message: 4 significant digits (``1e+300``, ``0.001``, ``12.5``)."""
     if isinstance(x, bool) or not isinstance(x, int | float):
@@ -71,6 +82,9 @@ def fmt(x: Any) -> str:
         return text if len(text) <= 48 else text[:45] + "..."
     if isinstance(x, int) and abs(x) < 10**6:
         return str(x)
+    if isinstance(x, int) and abs(x) > 10**300:
+        digits = int(x.bit_length() * 0.30103) + 1  # float() and str() may refuse it
+        return f"an integer of about {digits} digits"
     return f"{float(x):.4g}"
 
 
@@ -106,13 +120,13 @@ Name = Annotated[
     str,
     Strict(),
     AfterValidator(_name),
-    Field(json_schema_extra={"pattern": "^" + NAME_RE.pattern + "$"}),
+    Field(json_schema_extra={"pattern": full_match(NAME_RE.pattern)}),
 ]
 Key = Annotated[
     str,
     Strict(),
     AfterValidator(_key),
-    Field(json_schema_extra={"pattern": "^" + KEY_RE.pattern + "$"}),
+    Field(json_schema_extra={"pattern": full_match(KEY_RE.pattern)}),
 ]
 
 

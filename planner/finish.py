@@ -1,4 +1,10 @@
-"""``finish``: one way from a method's trajectory to a :class:`~planner.Plan`."""
+"""``finish``: one way from a method's trajectory to a :class:`~planner.Plan`.
+
+A plan leaves here only when every array and every metric is finite: a method whose
+trajectory overflowed (an integrator gone unstable, a request at the edge of its ranges)
+raises :class:`~models.errors.SolverError` naming the arrays, never an "ok" plan holding
+NaN or infinities.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from models.errors import SolverError
 from planner.methods.base import MethodResult
 from planner.methods.context import PlanningContext
 from planner.metrics import plan_metrics
@@ -22,27 +29,15 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
     planning started [s].
     """
     robot, dyn, task, t = ctx.robot, ctx.dynamics, ctx.task, result.t
-    ee = np.asarray(dyn.ee_position(result.q))
-    ee_ref = task.position(t)
-    ee_raw = task.raw_position(t)
-    metrics = plan_metrics(
-        t,
-        result.q,
-        result.w,
-        result.w_dot,
-        result.F,
-        ee,
-        ee_ref,
-        robot.actuator_limits,
-        robot.actuator_names,
-        drag=dyn.drag_vector(result.q, result.w),
-        ee_raw=ee_raw,
-        joint_limits=robot.joint_limits if robot.n_joints else None,
-    )
-    if result.reference is not None:
-        metrics["reference_error_max"] = float(
-            np.linalg.norm(ee - result.reference.position(t), axis=1).max()
-        )
+    arrays = {"t": t, "q": result.q, "w": result.w, "w_dot": result.w_dot, "F": result.F}
+    _require_finite(method, arrays)
+    with np.errstate(all="ignore"):  # an overflow is reported below, not as a warning
+        ee = np.asarray(dyn.ee_position(result.q))
+        ee_ref = task.position(t)
+        ee_raw = task.raw_position(t)
+        metrics = _metrics(ctx, result, ee, ee_ref, ee_raw)
+    _require_finite(method, {"ee": ee, "ee_ref": ee_ref, "ee_raw": ee_raw})
+    _require_finite(method, {f"metrics.{k}": v for k, v in _numbers(metrics)})
     stats = {"status": "ok", **result.stats, "solve_time": ctx.deadline.elapsed()}
     return Plan(
         t=t,
@@ -61,6 +56,61 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
         metrics=metrics,
         ee_raw=ee_raw,
     )
+
+
+def _metrics(
+    ctx: PlanningContext,
+    result: MethodResult,
+    ee: np.ndarray,
+    ee_ref: np.ndarray,
+    ee_raw: np.ndarray,
+) -> dict[str, Any]:
+    robot, dyn, t = ctx.robot, ctx.dynamics, result.t
+    metrics = plan_metrics(
+        t,
+        result.q,
+        result.w,
+        result.w_dot,
+        result.F,
+        ee,
+        ee_ref,
+        robot.actuator_limits,
+        robot.actuator_names,
+        drag=dyn.drag_vector(result.q, result.w),
+        ee_raw=ee_raw,
+        joint_limits=robot.joint_limits if robot.n_joints else None,
+    )
+    if result.reference is not None:
+        metrics["reference_error_max"] = float(
+            np.linalg.norm(ee - result.reference.position(t), axis=1).max()
+        )
+    return metrics
+
+
+def _numbers(tree: Any, path: str = "") -> list[tuple[str, float]]:
+    """Every number in a metrics dict (nested dicts and lists), with its dotted path."""
+    if isinstance(tree, dict):
+        return [n for k, v in tree.items() for n in _numbers(v, f"{path}.{k}" if path else k)]
+    if isinstance(tree, list | tuple):
+        return [n for i, v in enumerate(tree) for n in _numbers(v, f"{path}[{i}]")]
+    if isinstance(tree, int | float | np.number) and not isinstance(tree, bool):
+        return [(path, float(tree))]
+    return []
+
+
+def _require_finite(method: str, values: dict[str, Any]) -> None:
+    """Raise :class:`SolverError` naming the values (arrays or numbers) that are not finite."""
+    bad = [
+        name
+        for name, v in values.items()
+        if v is not None and not np.all(np.isfinite(np.asarray(v, dtype=float)))
+    ]
+    if bad:
+        raise SolverError(
+            f"method {method!r} produced a plan with non-finite values in {bad[:6]} (the "
+            "trajectory diverged: try a smaller task dt, smaller gains or a slower task)",
+            field=bad[0],
+        )
 
 
 def _jsonable(d: dict[str, Any]) -> dict[str, Any]:

@@ -246,7 +246,16 @@ BAD = {
         "invalid_request",
         "task.samples.t.shape",
     ),
-    "tiny dt grid": (_req(task={"name": TASK, "params": {"dt": 1e-6}}), "invalid_request", "task"),
+    "tiny dt grid": (
+        _req(task={"name": TASK, "params": {"dt": 1e-4, "cycles": 2}}),  # 2e5 intervals
+        "invalid_request",
+        "task",
+    ),
+    "dt below range": (
+        _req(task={"name": TASK, "params": {"dt": 1e-6}}),
+        "invalid_request",
+        "task.params.dt",
+    ),
     "start_state length": (_req(start_state={"q": [0.0] * 3}), "invalid_request", "start_state.q"),
     "bad fault actuator": (
         _req(faults=[{"actuator": "T99", "time": 1.0}]),

@@ -20,10 +20,19 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import PlainSerializer, PlainValidator, WithJsonSchema
 
-from models.declared import HERE, custom_error, fmt
+from models.declared import HERE, custom_error, fmt, full_match
 from models.errors import InvalidRequestError
 
-__all__ = ["ARRAY_DEFS", "REF", "decode_array", "encode_array", "matrix", "resolve_refs", "vector"]
+__all__ = [
+    "ARRAY_DEFS",
+    "REF",
+    "Bounds",
+    "decode_array",
+    "encode_array",
+    "matrix",
+    "resolve_refs",
+    "vector",
+]
 
 #: Key of a placeholder ``{REF: "compact_array"}`` in hand-written field schemas; pydantic
 #: checks the ``$ref`` it writes itself, so shared definitions are referenced this way and
@@ -49,7 +58,7 @@ ARRAY_DEFS: dict[str, Any] = {
             "data": {
                 "type": "string",
                 "contentEncoding": "base64",
-                "pattern": "^[A-Za-z0-9+/]*={0,2}$",
+                "pattern": full_match("[A-Za-z0-9+/]*={0,2}"),
             },
         },
     },
@@ -241,7 +250,55 @@ def decode_array(
     return arr
 
 
-def _validator(ndim: int, max_rows: int, cols: int | None, max_cols: int, min_rows: int):
+#: Ranges of an array's entries: ``((limit, unit), ...)``; entry (or column) ``i`` must
+#: satisfy ``|x| <= limit_i``, the last pair applying to every later entry. Empty: any
+#: finite value.
+Bounds = tuple[tuple[float, str], ...]
+
+
+def _limits_of(bounds: Bounds, n: int) -> np.ndarray:
+    limits = np.full(n, np.inf)
+    for i in range(n):
+        limits[i] = bounds[min(i, len(bounds) - 1)][0]
+    return limits
+
+
+def _check_bounds(arr: np.ndarray, bounds: Bounds) -> None:
+    """Raise naming the first entry of ``arr`` outside ``bounds`` (along the last axis)."""
+    if not bounds or not arr.size:
+        return
+    cols = arr.shape[-1]
+    over = np.abs(arr) > _limits_of(bounds, cols)
+    if not over.any():
+        return
+    flat = int(np.flatnonzero(over)[0])
+    index = np.unravel_index(flat, arr.shape)
+    limit, unit = bounds[min(int(index[-1]), len(bounds) - 1)]
+    where = HERE + "".join(f"[{int(i)}]" for i in index)
+    raise custom_error(
+        f"{where} = {fmt(float(arr[index]))} {unit} is out of range; allowed "
+        f"[{fmt(-limit)}, {fmt(limit)}] {unit}",
+        sub=where[len(HERE) :],
+    )
+
+
+def _items_schema(bounds: Bounds) -> dict[str, Any]:
+    """``items`` / ``prefixItems`` of a nested list whose entries obey ``bounds``."""
+    if not bounds:
+        return {"items": {"type": "number"}}
+
+    def number(limit: float) -> dict[str, Any]:
+        return {"type": "number", "minimum": -limit, "maximum": limit}
+
+    out: dict[str, Any] = {"items": number(bounds[-1][0])}
+    if len(bounds) > 1:
+        out["prefixItems"] = [number(limit) for limit, _ in bounds[:-1]]
+    return out
+
+
+def _validator(
+    ndim: int, max_rows: int, cols: int | None, max_cols: int, min_rows: int, bounds: Bounds
+):
     def validate(value: Any) -> np.ndarray:
         try:
             arr = decode_array(
@@ -251,6 +308,7 @@ def _validator(ndim: int, max_rows: int, cols: int | None, max_cols: int, min_ro
             raise custom_error(exc.message, sub=(exc.field or HERE)[len(HERE) :]) from None
         if arr.shape[0] < min_rows:
             raise custom_error(f"{HERE} needs at least {min_rows} rows, got {arr.shape[0]}")
+        _check_bounds(arr, bounds)
         return arr
 
     return validate
@@ -260,9 +318,10 @@ def _serialise(a: np.ndarray, info: Any) -> Any:
     return encode_array(a) if info.mode == "json" else a
 
 
-def vector(max_rows: int, min_rows: int = 0, description: str = "") -> Any:
-    """Field type of a 1-D float64 array of at most ``max_rows`` values."""
-    nested = {"type": "array", "items": {"type": "number"}, "maxItems": max_rows}
+def vector(max_rows: int, min_rows: int = 0, description: str = "", bounds: Bounds = ()) -> Any:
+    """Field type of a 1-D float64 array of at most ``max_rows`` values (within
+    ``bounds``, see :data:`Bounds`)."""
+    nested = {"type": "array", **_items_schema(bounds), "maxItems": max_rows}
     if min_rows:
         nested["minItems"] = min_rows
     schema: dict[str, Any] = {"oneOf": [nested, {REF: "compact_array"}]}
@@ -270,17 +329,22 @@ def vector(max_rows: int, min_rows: int = 0, description: str = "") -> Any:
         schema["description"] = description
     return Annotated[
         np.ndarray,
-        PlainValidator(_validator(1, max_rows, None, 1, min_rows)),
+        PlainValidator(_validator(1, max_rows, None, 1, min_rows, bounds)),
         PlainSerializer(_serialise),
         WithJsonSchema(schema),
     ]
 
 
 def matrix(
-    max_rows: int, cols: int | None = None, max_cols: int = 64, description: str = ""
+    max_rows: int,
+    cols: int | None = None,
+    max_cols: int = 64,
+    description: str = "",
+    bounds: Bounds = (),
 ) -> Any:
-    """Field type of a 2-D float64 array (rows along axis 0, ``cols`` columns if given)."""
-    row: dict[str, Any] = {"type": "array", "items": {"type": "number"}}
+    """Field type of a 2-D float64 array (rows along axis 0, ``cols`` columns if given;
+    column ``j`` within ``bounds``, see :data:`Bounds`)."""
+    row: dict[str, Any] = {"type": "array", **_items_schema(bounds)}
     if cols is not None:
         row.update(minItems=cols, maxItems=cols)
     else:
@@ -291,7 +355,7 @@ def matrix(
         schema["description"] = description
     return Annotated[
         np.ndarray,
-        PlainValidator(_validator(2, max_rows, cols, max_cols, 0)),
+        PlainValidator(_validator(2, max_rows, cols, max_cols, 0, bounds)),
         PlainSerializer(_serialise),
         WithJsonSchema(schema),
     ]

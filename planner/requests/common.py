@@ -12,17 +12,29 @@ from typing import Annotated, Any
 
 from pydantic import Field, PlainValidator, WithJsonSchema
 
-from models.declared import HERE, KEY_RE, NAME_RE, Key, custom_error, fmt
+from models import ranges as _robot_ranges
+from models.declared import HERE, KEY_RE, NAME_RE, Key, custom_error, fmt, full_match
 
 __all__ = [
+    "MAX_ACCELERATION",
+    "MAX_ANGLE",
     "MAX_FAULTS",
+    "MAX_FORCE",
     "MAX_LIST",
     "MAX_OPTIONS",
     "MAX_PLANNING_TIME",
+    "MAX_POSITION",
+    "MAX_RATE",
     "MAX_SAMPLES",
+    "MAX_SPEED",
     "MAX_STRING",
+    "MAX_TIME",
     "MAX_VECTOR",
     "MAX_WAYPOINTS",
+    "MIN_LENGTH",
+    "MIN_LIMIT_SPAN",
+    "MIN_SPACING",
+    "MIN_STEP",
     "ActuatorRef",
     "OptionValue",
     "Params",
@@ -46,11 +58,41 @@ MAX_STRING = 256
 #: Largest ``allowed_planning_time`` [s].
 MAX_PLANNING_TIME = 3600.0
 
+# Physical ranges of the numbers in a request. They keep every value far from overflow
+# and from rounding (a start position of 1e308 m would swallow a 1 m task; waypoint times
+# 1e-300 s apart overflow the velocity), while covering every real mission with margin.
+
+#: Latest time in a request [s]: task times and durations, fault times (one day).
+MAX_TIME = 86_400.0
+#: Smallest planning time step ``dt`` [s] (10 kHz).
+MIN_STEP = 1e-4
+#: Smallest spacing of waypoint and sample times [s]; also the shortest blend, ramp,
+#: period or move.
+MIN_SPACING = 1e-3
+#: Largest |position| or offset [m] (a start position in NED, a task offset, a task size):
+#: 100 km, deeper than the deepest ocean (:data:`models.ranges.MAX_POSITION`).
+MAX_POSITION = _robot_ranges.MAX_POSITION
+#: Smallest task size (square half side, circle diameter, line length) [m].
+MIN_LENGTH = 1e-6
+#: Largest |angle| [rad] of a start attitude or joint angle (two turns).
+MAX_ANGLE = 4.0 * math.pi
+#: Largest |linear velocity| component [m/s].
+MAX_SPEED = 20.0
+#: Largest |angular velocity| component or joint rate [rad/s].
+MAX_RATE = 20.0
+#: Largest |acceleration| component [m/s^2 or rad/s^2] of a checked reference.
+MAX_ACCELERATION = 1e4
+#: Largest |actuator limit| [N or N m] (:data:`models.ranges.MAX_ACTUATOR_LIMIT`).
+MAX_FORCE = _robot_ranges.MAX_ACTUATOR_LIMIT
+#: Smallest ``max - min`` of an actuator's limits [N or N m].
+MIN_LIMIT_SPAN = _robot_ranges.MIN_LIMIT_SPAN
+
 _ID_CHARS = r"A-Za-z0-9_.:@+/\-"
+_ID_RE = f"[{_ID_CHARS}]{{1,128}}"
 
 
 def _request_id(value: Any) -> str:
-    if not isinstance(value, str) or not re.fullmatch(f"[{_ID_CHARS}]{{1,128}}", value):
+    if not isinstance(value, str) or not re.fullmatch(_ID_RE, value):
         shown = fmt(value) if isinstance(value, str) else type(value).__name__
         raise custom_error(
             f"{HERE} must be a string of 1-128 characters [A-Za-z0-9_.:@+/-], got {shown}"
@@ -64,7 +106,7 @@ RequestId = Annotated[
     WithJsonSchema(
         {
             "type": "string",
-            "pattern": f"^[{_ID_CHARS}]{{1,128}}$",
+            "pattern": full_match(_ID_RE),
             "description": "Request id, echoed in the reply.",
         }
     ),
@@ -91,7 +133,7 @@ ActuatorRef = Annotated[
         {
             "oneOf": [
                 {"type": "integer", "minimum": 0, "maximum": MAX_VECTOR - 1},
-                {"type": "string", "pattern": "^" + NAME_RE.pattern + "$"},
+                {"type": "string", "pattern": full_match(NAME_RE.pattern)},
             ],
             "description": "Actuator index (thrusters in robot-file order, then joint "
             "motors) or name.",
@@ -144,6 +186,6 @@ Params = Annotated[
     dict[Key, OptionValue],
     Field(
         max_length=MAX_OPTIONS,
-        json_schema_extra={"propertyNames": {"pattern": "^" + KEY_RE.pattern + "$"}},
+        json_schema_extra={"propertyNames": {"pattern": full_match(KEY_RE.pattern)}},
     ),
 ]

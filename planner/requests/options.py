@@ -12,6 +12,7 @@ from typing import Annotated, Any, ClassVar, Literal
 from pydantic import Field, PlainValidator, WithJsonSchema
 
 from models.declared import HERE, DeclaredRoot, Float, Int, custom_error, fmt
+from planner.requests.common import MAX_VECTOR
 from problems.trajectory.options import NLPOptions, NLPSettings
 
 __all__ = [
@@ -21,7 +22,11 @@ __all__ = [
     "UDMPClosedFormOptions",
 ]
 
-Gain = Annotated[Float, Field(ge=0.0, lt=1e4)]
+#: Largest gain [1/s^2, 1/s, ...] (exclusive).
+MAX_GAIN = 1e4
+Gain = Annotated[Float, Field(ge=0.0, lt=MAX_GAIN, description=f"[0, {MAX_GAIN:g})")]
+#: Thrust-rate limits [N/s].
+MIN_RATE_LIMIT, MAX_RATE_LIMIT = 1e-3, 1e9
 
 
 class ClosedFormOptions(DeclaredRoot):
@@ -49,7 +54,7 @@ class ClosedFormOptions(DeclaredRoot):
     drag_gain : float
         ``kappa`` of eq. (42) (on the normalised drag potential); 0 disables it.
     drag_scale : float
-        ``W_D = I / drag_scale^2`` [N]: normalises ``p = D^T W_D D``.
+        ``W_D = I / drag_scale^2`` [N], in [1e-3, 1e6]: normalises ``p = D^T W_D D``.
     substeps : int
         Integration steps per grid interval.
     route_residual : bool
@@ -68,17 +73,19 @@ class ClosedFormOptions(DeclaredRoot):
 
     case: Literal[1, 2] = 1
     r1: Annotated[Int, Field(ge=0, le=200)] = 1
-    cutoff_hz: Annotated[Float, Field(gt=0.0, lt=100.0)] | None = None
+    cutoff_hz: (
+        Annotated[Float, Field(ge=1e-4, lt=100.0, description="[Hz], [0.0001, 100)")] | None
+    ) = None
     kp: Gain = 25.0
     kd: Gain = 10.0
     k_null: Gain = 2.0
     k_posture: Gain = 1.0
     damping: Gain = 0.1
     drag_gain: Gain = 0.0
-    drag_scale: Annotated[Float, Field(gt=0.0)] = 1000.0
+    drag_scale: Annotated[Float, Field(ge=1e-3, le=1e6, description="[N], [0.001, 1e6]")] = 1000.0
     substeps: Annotated[Int, Field(ge=1, le=100)] = 4
     route_residual: bool = True
-    blend_time: Annotated[Float, Field(gt=0.0, lt=100.0)] = 0.5
+    blend_time: Annotated[Float, Field(ge=1e-3, lt=100.0, description="[s], [0.001, 100)")] = 0.5
     saturation_weights: bool = True
     lock_roll_pitch: bool = True
 
@@ -97,12 +104,19 @@ class UDMPClosedFormOptions(ClosedFormOptions):
 
 def _rates(value: Any) -> Any:
     values = value if isinstance(value, list | tuple) else [value]
+    if len(values) > MAX_VECTOR:
+        raise custom_error(f"{HERE} has {len(values)} entries; at most {MAX_VECTOR} allowed")
     for x in values:
-        if isinstance(x, bool) or not isinstance(x, int | float) or not x > 0:
+        number = isinstance(x, int | float) and not isinstance(x, bool)
+        if not number or not MIN_RATE_LIMIT <= x <= MAX_RATE_LIMIT:
             raise custom_error(
-                f"{HERE}: must be > 0 N/s, a number or one per actuator, got {fmt(x)}"
+                f"{HERE}: must be in [{fmt(MIN_RATE_LIMIT)}, {fmt(MAX_RATE_LIMIT)}] N/s, a "
+                f"number or one per actuator, got {fmt(x)}"
             )
     return [float(x) for x in value] if isinstance(value, list | tuple) else float(value)
+
+
+_RATE_SCHEMA = {"type": "number", "minimum": MIN_RATE_LIMIT, "maximum": MAX_RATE_LIMIT}
 
 
 class NLPMethodOptions(NLPSettings):
@@ -118,7 +132,8 @@ class NLPMethodOptions(NLPSettings):
         ``"ik"`` (default: the NLP's own kinematic guess), ``"udmp-closed-form"`` or
         ``"pseudoinverse"`` (that closed-form plan on the same grid, primal warm start).
     rate_limits
-        Thrust-rate limits: one number [N/s] for every actuator or a list of ``p``.
+        Thrust-rate limits: one number [N/s] for every actuator or a list of ``p``, each in
+        ``[1e-3, 1e9]`` N/s.
     build
         Build-time options (:class:`problems.NLPOptions`: ``integrator``, ``jit``,
         ``solver``, ...); a change rebuilds (cached on disk by content hash).
@@ -135,9 +150,10 @@ class NLPMethodOptions(NLPSettings):
             WithJsonSchema(
                 {
                     "oneOf": [
-                        {"type": "number", "exclusiveMinimum": 0},
-                        {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}},
-                    ]
+                        _RATE_SCHEMA,
+                        {"type": "array", "items": _RATE_SCHEMA, "maxItems": MAX_VECTOR},
+                    ],
+                    "description": "Thrust-rate limits [N/s], one or one per actuator.",
                 }
             ),
         ]

@@ -21,14 +21,33 @@ from pydantic import (
     model_validator,
 )
 
-from models.declared import HERE, NAME_RE, Declared, DeclaredRoot, Float, Name, custom_error, fmt
+from models.declared import (
+    HERE,
+    NAME_RE,
+    Declared,
+    DeclaredRoot,
+    Float,
+    Name,
+    custom_error,
+    fmt,
+    full_match,
+)
 
 from .arrays import REF, decode_array, matrix, vector
 from .common import (
+    MAX_ACCELERATION,
+    MAX_ANGLE,
     MAX_FAULTS,
+    MAX_FORCE,
     MAX_PLANNING_TIME,
+    MAX_POSITION,
+    MAX_RATE,
     MAX_SAMPLES,
+    MAX_SPEED,
+    MAX_TIME,
     MAX_VECTOR,
+    MIN_LIMIT_SPAN,
+    MIN_STEP,
     ActuatorRef,
     Params,
     RequestId,
@@ -54,17 +73,59 @@ class Fault(Declared):
     """From ``time`` on, ``actuator`` gives no force."""
 
     actuator: ActuatorRef
-    time: Annotated[Float, Field(ge=0.0, description="Fault time [s] (task time).")]
+    time: Annotated[
+        Float,
+        Field(ge=0.0, le=MAX_TIME, description=f"Fault time [s] (task time), [0, {MAX_TIME:g}]."),
+    ]
 
     def pair(self) -> tuple[int | str, float]:
         """``(actuator, time)`` as ``planner.plan`` takes it."""
         return (self.actuator, self.time)
 
 
-Coordinates = vector(MAX_VECTOR, description="[x, y, z, roll, pitch, yaw, q_1..q_n] [m, rad]")
-Velocities = vector(MAX_VECTOR, description="[u, v, w, p, q, r, qd_1..qd_n] [m/s, rad/s]")
-Times = vector(MAX_SAMPLES, min_rows=2, description="Sample times [s], increasing.")
-Rows = matrix(MAX_SAMPLES, max_cols=MAX_VECTOR, description="(K, 6+n), SI units")
+#: Ranges of the entries of ``q``, ``w`` and ``w_dot`` (:data:`~.arrays.Bounds`).
+Q_BOUNDS = ((MAX_POSITION, "m"),) * 3 + ((MAX_ANGLE, "rad"),)
+W_BOUNDS = ((MAX_SPEED, "m/s"),) * 3 + ((MAX_RATE, "rad/s"),)
+A_BOUNDS = ((MAX_ACCELERATION, "m/s^2"),) * 3 + ((MAX_ACCELERATION, "rad/s^2"),)
+_Q_RANGE = f"|x|, |y|, |z| <= {MAX_POSITION:g} m, angles within +-{MAX_ANGLE:.4g} rad"
+_W_RANGE = f"|u|, |v|, |w| <= {MAX_SPEED:g} m/s, rates within +-{MAX_RATE:g} rad/s"
+_A_RANGE = f"each within +-{MAX_ACCELERATION:g} m/s^2 or rad/s^2"
+
+Coordinates = vector(
+    MAX_VECTOR,
+    description=f"[x, y, z, roll, pitch, yaw, q_1..q_n] [m, rad]; {_Q_RANGE}.",
+    bounds=Q_BOUNDS,
+)
+Velocities = vector(
+    MAX_VECTOR,
+    description=f"[u, v, w, p, q, r, qd_1..qd_n] [m/s, rad/s]; {_W_RANGE}.",
+    bounds=W_BOUNDS,
+)
+Times = vector(
+    MAX_SAMPLES,
+    min_rows=2,
+    description=f"Sample times [s], increasing by at least {MIN_STEP:g} s, within "
+    f"+-{MAX_TIME:g} s.",
+    bounds=((MAX_TIME, "s"),),
+)
+QRows = matrix(
+    MAX_SAMPLES,
+    max_cols=MAX_VECTOR,
+    description=f"q, (K, 6+n) [m, rad]; {_Q_RANGE}.",
+    bounds=Q_BOUNDS,
+)
+WRows = matrix(
+    MAX_SAMPLES,
+    max_cols=MAX_VECTOR,
+    description=f"w, (K, 6+n) [m/s, rad/s]; {_W_RANGE}.",
+    bounds=W_BOUNDS,
+)
+ARows = matrix(
+    MAX_SAMPLES,
+    max_cols=MAX_VECTOR,
+    description=f"w_dot, (K, 6+n) [m/s^2, rad/s^2]; {_A_RANGE}.",
+    bounds=A_BOUNDS,
+)
 
 
 class StartState(Declared):
@@ -93,9 +154,17 @@ def _limits(value: Any) -> dict[str, tuple[float, float]] | np.ndarray:
             ):
                 raise custom_error(f"{HERE}.{key} must be [min, max] (finite numbers)", f".{key}")
             lo, hi = float(pair[0]), float(pair[1])
-            if lo > hi:
+            if max(abs(lo), abs(hi)) > MAX_FORCE:
                 raise custom_error(
-                    f"{HERE}.{key} = [{fmt(lo)}, {fmt(hi)}]: min must be <= max", f".{key}"
+                    f"{HERE}.{key} = [{fmt(lo)}, {fmt(hi)}] is out of range; allowed within "
+                    f"[{fmt(-MAX_FORCE)}, {fmt(MAX_FORCE)}] N or N m",
+                    f".{key}",
+                )
+            if not hi - lo >= MIN_LIMIT_SPAN:
+                raise custom_error(
+                    f"{HERE}.{key} = [{fmt(lo)}, {fmt(hi)}]: min must be < max by at least "
+                    f"{fmt(MIN_LIMIT_SPAN)}",
+                    f".{key}",
                 )
             out[key] = (lo, hi)
         return out
@@ -104,10 +173,21 @@ def _limits(value: Any) -> dict[str, tuple[float, float]] | np.ndarray:
     except Exception as exc:  # InvalidRequestError from the codec
         field = getattr(exc, "field", None) or HERE
         raise custom_error(str(exc), sub=field[len(HERE) :]) from None
-    bad = np.nonzero(arr[:, 0] > arr[:, 1])[0]
+    if arr.size and np.abs(arr).max() > MAX_FORCE:
+        i = int(np.nonzero(np.abs(arr).max(axis=1) > MAX_FORCE)[0][0])
+        raise custom_error(
+            f"{HERE}[{i}] = [{fmt(arr[i, 0])}, {fmt(arr[i, 1])}] is out of range; allowed "
+            f"within [{fmt(-MAX_FORCE)}, {fmt(MAX_FORCE)}] N or N m",
+            f"[{i}]",
+        )
+    bad = np.nonzero(~(arr[:, 1] - arr[:, 0] >= MIN_LIMIT_SPAN))[0]
     if bad.size:
         i = int(bad[0])
-        raise custom_error(f"{HERE}[{i}] = {arr[i].tolist()}: min must be <= max", f"[{i}]")
+        raise custom_error(
+            f"{HERE}[{i}] = [{fmt(arr[i, 0])}, {fmt(arr[i, 1])}]: min must be < max by at "
+            f"least {fmt(MIN_LIMIT_SPAN)}",
+            f"[{i}]",
+        )
     return arr
 
 
@@ -116,6 +196,8 @@ def _limits_json(value: Any) -> Any:
         return {str(k): [float(lo), float(hi)] for k, (lo, hi) in value.items()}
     return np.asarray(value, dtype=np.float64).tolist()
 
+
+_FORCE_SCHEMA = {"type": "number", "minimum": -MAX_FORCE, "maximum": MAX_FORCE}
 
 #: Actuator limit overrides: ``{name: [min, max]}`` or a (p, 2) array [N or N m].
 ActuatorLimits = Annotated[
@@ -128,10 +210,10 @@ ActuatorLimits = Annotated[
                 {
                     "type": "object",
                     "maxProperties": MAX_VECTOR,
-                    "propertyNames": {"pattern": "^" + NAME_RE.pattern + "$"},
+                    "propertyNames": {"pattern": full_match(NAME_RE.pattern)},
                     "additionalProperties": {
                         "type": "array",
-                        "items": {"type": "number"},
+                        "items": _FORCE_SCHEMA,
                         "minItems": 2,
                         "maxItems": 2,
                     },
@@ -141,14 +223,15 @@ ActuatorLimits = Annotated[
                     "maxItems": MAX_VECTOR,
                     "items": {
                         "type": "array",
-                        "items": {"type": "number"},
+                        "items": _FORCE_SCHEMA,
                         "minItems": 2,
                         "maxItems": 2,
                     },
                 },
                 {REF: "compact_array"},
             ],
-            "description": "Actuator limit overrides [N or N m]: {name: [min, max]} or (p, 2).",
+            "description": "Actuator limit overrides [N or N m]: {name: [min, max]} or (p, 2), "
+            f"min < max (by {MIN_LIMIT_SPAN:g} at least), each within +-{MAX_FORCE:g}.",
         }
     ),
 ]
@@ -222,9 +305,9 @@ class Reference(Declared):
     """A joint reference ``(t, q, w, w_dot)`` of K samples."""
 
     t: Times
-    q: Rows
-    w: Rows
-    w_dot: Rows
+    q: QRows
+    w: WRows
+    w_dot: ARows
 
     @model_validator(mode="after")
     def _shapes(self) -> Reference:
@@ -232,6 +315,13 @@ class Reference(Declared):
         if np.any(steps <= 0.0):
             k = int(np.nonzero(steps <= 0.0)[0][0])
             raise custom_error(f"{HERE}.t must be strictly increasing (t[{k + 1}] <= t[{k}])", ".t")
+        if np.any(steps < MIN_STEP):
+            k = int(np.nonzero(steps < MIN_STEP)[0][0])
+            raise custom_error(
+                f"{HERE}.t[{k + 1}] - t[{k}] = {fmt(float(steps[k]))} s; samples must be at "
+                f"least {fmt(MIN_STEP)} s apart",
+                f".t[{k + 1}]",
+            )
         for key in ("q", "w", "w_dot"):
             rows = getattr(self, key).shape[0]
             if rows != self.t.size:

@@ -10,6 +10,10 @@ A task spec is one of
 
 ``t`` [s] strictly increasing, ``p`` [m] end-effector offsets from its start (NED),
 ``dt`` [s] the suggested planning step, ``blend_time`` [s].
+
+Ranges (:mod:`planner.requests.common`): times within ``[0, MAX_TIME]`` (one day) and at
+least ``MIN_SPACING`` (1 ms) apart, ``dt`` at least ``MIN_STEP`` (0.1 ms), positions and
+sizes at most ``MAX_POSITION`` (100 km); each field's description states its range.
 """
 
 from __future__ import annotations
@@ -19,10 +23,29 @@ from typing import Annotated, Any, ClassVar, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from models.declared import HERE, NAME_RE, Declared, Float, Int, Name, custom_error, fmt
+from models.declared import (
+    HERE,
+    NAME_RE,
+    Declared,
+    Float,
+    Int,
+    Name,
+    custom_error,
+    fmt,
+    full_match,
+)
 
 from .arrays import matrix, vector
-from .common import MAX_SAMPLES, MAX_WAYPOINTS, Params
+from .common import (
+    MAX_POSITION,
+    MAX_SAMPLES,
+    MAX_TIME,
+    MAX_WAYPOINTS,
+    MIN_LENGTH,
+    MIN_SPACING,
+    MIN_STEP,
+    Params,
+)
 
 __all__ = [
     "NAMED_TASKS",
@@ -40,12 +63,26 @@ _KINDS = ("name", "waypoints", "samples")
 _MAX_HARMONICS = 1000
 _MAX_CYCLES = 1000
 
-Positive = Annotated[Float, Field(gt=0.0)]
-NonNegative = Annotated[Float, Field(ge=0.0)]
+#: A planning step [s].
+Step = Annotated[Float, Field(ge=MIN_STEP, le=MAX_TIME)]
+#: A period, duration or move time [s].
+Duration = Annotated[Float, Field(ge=MIN_SPACING, le=MAX_TIME)]
+#: A time that may be zero [s].
+Time = Annotated[Float, Field(ge=0.0, le=MAX_TIME)]
+#: A task size [m].
+Size = Annotated[Float, Field(ge=MIN_LENGTH, le=MAX_POSITION)]
+#: A signed offset [m].
+Offset = Annotated[Float, Field(ge=-MAX_POSITION, le=MAX_POSITION)]
+
+_STEP = f"[{MIN_STEP:g}, {MAX_TIME:g}] s"
+_DURATION = f"[{MIN_SPACING:g}, {MAX_TIME:g}] s"
+_SIZE = f"[{MIN_LENGTH:g}, {MAX_POSITION:g}] m"
+_OFFSET = f"[{-MAX_POSITION:g}, {MAX_POSITION:g}] m"
 
 
 def _times(t: np.ndarray) -> np.ndarray:
-    """Task times: starting at 0 (to 1e-12 s, then set to 0) and strictly increasing."""
+    """Task times: starting at 0 (to 1e-12 s, then set to 0), strictly increasing, at
+    least ``MIN_SPACING`` apart."""
     if abs(t[0]) > 1e-12:
         raise custom_error(f"{HERE}.t[0] = {fmt(t[0])} s; a task starts at t = 0 s", ".t[0]")
     t[0] = 0.0
@@ -57,6 +94,13 @@ def _times(t: np.ndarray) -> np.ndarray:
             "times must increase strictly",
             f".t[{i}]",
         )
+    if np.any(steps < MIN_SPACING):
+        i = int(np.nonzero(steps < MIN_SPACING)[0][0]) + 1
+        raise custom_error(
+            f"{HERE}.t[{i}] - t[{i - 1}] = {fmt(float(steps[i - 1]))} s is out of range; times "
+            f"must be at least {fmt(MIN_SPACING)} s apart",
+            f".t[{i}]",
+        )
     return t
 
 
@@ -65,7 +109,14 @@ class _Path(Declared):
 
     t: Any
     p: Any
-    dt: Annotated[Float, Field(gt=0.0, description="Suggested planning step [s].")] = None
+    dt: Annotated[
+        Float,
+        Field(
+            ge=MIN_STEP,
+            le=MAX_TIME,
+            description=f"Suggested planning step [s], {_STEP} and at most the duration.",
+        ),
+    ] = None
 
     @model_validator(mode="after")
     def _shapes(self) -> _Path:
@@ -74,13 +125,39 @@ class _Path(Declared):
             raise custom_error(
                 f"{HERE}.p has {self.p.shape[0]} rows but {HERE}.t has {self.t.size}", ".p"
             )
+        far = np.flatnonzero(np.abs(self.p - self.p[0]).max(axis=1) > MAX_POSITION)
+        if far.size:
+            i = int(far[0])
+            raise custom_error(
+                f"{HERE}.p[{i}] is {fmt(float(np.abs(self.p[i] - self.p[0]).max()))} m from "
+                f"p[0]; the path must stay within {fmt(MAX_POSITION)} m of its start",
+                f".p[{i}]",
+            )
         return self
 
 
-WaypointTimes = vector(MAX_WAYPOINTS, min_rows=2, description="Waypoint times [s], increasing.")
-WaypointPoints = matrix(MAX_WAYPOINTS, cols=3, description="Waypoints [m], NED offsets.")
-SampleTimes = vector(MAX_SAMPLES, min_rows=2, description="Sample times [s], increasing.")
-SamplePoints = matrix(MAX_SAMPLES, cols=3, description="Samples [m], NED offsets.")
+_T_BOUNDS = ((MAX_TIME, "s"),)
+_P_BOUNDS = ((MAX_POSITION, "m"),)
+_T_RANGE = f"from 0, at least {MIN_SPACING:g} s apart, at most {MAX_TIME:g} s"
+_P_RANGE = f"each coordinate within {_OFFSET}, also from p[0]"
+WaypointTimes = vector(
+    MAX_WAYPOINTS,
+    min_rows=2,
+    description=f"Waypoint times [s], increasing: {_T_RANGE}.",
+    bounds=_T_BOUNDS,
+)
+WaypointPoints = matrix(
+    MAX_WAYPOINTS, cols=3, description=f"Waypoints [m], NED offsets, {_P_RANGE}.", bounds=_P_BOUNDS
+)
+SampleTimes = vector(
+    MAX_SAMPLES,
+    min_rows=2,
+    description=f"Sample times [s], increasing: {_T_RANGE}.",
+    bounds=_T_BOUNDS,
+)
+SamplePoints = matrix(
+    MAX_SAMPLES, cols=3, description=f"Samples [m], NED offsets, {_P_RANGE}.", bounds=_P_BOUNDS
+)
 
 
 class Waypoints(_Path):
@@ -88,9 +165,18 @@ class Waypoints(_Path):
 
     t: WaypointTimes
     p: WaypointPoints
-    blend_time: Annotated[Float, Field(ge=0.0, description="Parabolic blend time [s].")] | None = (
-        None
-    )
+    blend_time: (
+        Annotated[
+            Float,
+            Field(
+                ge=MIN_SPACING,
+                le=MAX_TIME,
+                description=f"Parabolic blend time [s], {_DURATION}; the blends must fit "
+                "their segments (default a quarter of the shortest segment).",
+            ),
+        ]
+        | None
+    ) = None
 
 
 class Samples(_Path):
@@ -134,7 +220,7 @@ class TaskSpec(Declared):
             {"required": ["waypoints"], "not": {"required": ["params"]}},
             {"required": ["samples"], "not": {"required": ["params"]}},
         ]
-        name = {"type": "string", "pattern": "^" + NAME_RE.pattern + "$"}
+        name = {"type": "string", "pattern": full_match(NAME_RE.pattern)}
         return {"oneOf": [{**name, "description": "A named task."}, obj]}
 
     @property
@@ -167,7 +253,9 @@ class NamedTaskParams(Declared):
     where: ClassVar[str] = "task.params"
     description: ClassVar[str] = ""
 
-    dt: Positive = Field(0.05, description="Suggested planning step [s].")
+    dt: Step = Field(
+        0.05, description=f"Suggested planning step [s], {_STEP} and at most the horizon."
+    )
 
     def horizon(self) -> float:
         """The task's length before any ramp [s] (the upper bound of ``dt``)."""
@@ -176,6 +264,10 @@ class NamedTaskParams(Declared):
     @model_validator(mode="after")
     def _dt_fits(self) -> NamedTaskParams:
         dt, horizon = self.dt, self.horizon()
+        if horizon > MAX_TIME:
+            raise custom_error(
+                f"{HERE}: the task lasts {fmt(horizon)} s; at most {fmt(MAX_TIME)} s allowed"
+            )
         if dt > horizon:
             raise custom_error(
                 f"{HERE}.dt = {fmt(dt)} is out of range; allowed (0, {fmt(horizon)}] s", ".dt"
@@ -184,10 +276,15 @@ class NamedTaskParams(Declared):
 
 
 class _Periodic(NamedTaskParams):
-    period: Positive
-    cycles: Annotated[Int, Field(ge=1, le=_MAX_CYCLES)] = 1
-    ramp: bool | NonNegative | None = Field(
-        False, description="false, true (a quarter period), or the ramp time [s]."
+    period: Duration
+    cycles: Annotated[
+        Int,
+        Field(ge=1, le=_MAX_CYCLES, description="Number of periods (cycles * period <= 1 day)."),
+    ] = 1
+    ramp: bool | Time | None = Field(
+        False,
+        description=f"false, true (a quarter period), or the ramp time [s]: 0 or "
+        f"[{MIN_SPACING:g} s, the horizon].",
     )
 
     def horizon(self) -> float:
@@ -204,10 +301,10 @@ class _Periodic(NamedTaskParams):
     @model_validator(mode="after")
     def _ramp_fits(self) -> _Periodic:
         if not isinstance(self.ramp, bool) and self.ramp is not None:
-            if self.ramp > self.horizon():
+            if 0.0 < self.ramp < MIN_SPACING or self.ramp > self.horizon():
                 raise custom_error(
-                    f"{HERE}.ramp = {fmt(self.ramp)} is out of range; allowed "
-                    f"[0, {fmt(self.horizon())}] s",
+                    f"{HERE}.ramp = {fmt(self.ramp)} is out of range; allowed 0 or "
+                    f"[{fmt(MIN_SPACING)}, {fmt(self.horizon())}] s",
                     ".ramp",
                 )
         return self
@@ -222,8 +319,8 @@ class SquareParams(_Periodic):
         "(paper eqs. 18-19), Fourier series truncated at p1 = 30"
     )
 
-    k: Positive = Field(1.0, description="Half the side [m].")
-    period: Positive = Field(10.0, description="Period 2L [s].")
+    k: Size = Field(1.0, description=f"Half the side [m], {_SIZE}.")
+    period: Duration = Field(10.0, description=f"Period 2L [s], {_DURATION}.")
     harmonics: Annotated[Int, Field(ge=1, le=_MAX_HARMONICS)] = 30
 
 
@@ -234,11 +331,19 @@ class CircleParams(_Periodic):
         "circle of diameter 2.65 m in the horizontal plane in 20 s (paper section 5.2)"
     )
 
-    diameter: Positive = Field(2.65, description="[m]")
-    period: Positive = Field(20.0, description="[s]")
+    diameter: Size = Field(2.65, description=f"[m], {_SIZE}")
+    period: Duration = Field(20.0, description=f"[s], {_DURATION}")
 
 
-AccelFraction = Annotated[Float, Field(gt=0.0, le=0.5)]
+#: Share of a move spent accelerating (and as much decelerating).
+AccelFraction = Annotated[
+    Float,
+    Field(ge=1e-3, le=0.5, description="Share of each move spent accelerating, [0.001, 0.5]."),
+]
+#: Largest |component| of a line direction (any length; it is normalised).
+_MAX_DIRECTION = 1e6
+#: Shortest line direction accepted.
+_MIN_DIRECTION = 1e-6
 
 
 class LineParams(NamedTaskParams):
@@ -248,10 +353,15 @@ class LineParams(NamedTaskParams):
         "10 m straight line in 15 s, trapezoidal velocity with smooth ramps (paper section 6.2)"
     )
 
-    length: Positive = Field(10.0, description="[m]")
-    duration: Positive = Field(15.0, description="[s]")
-    direction: Annotated[list[Float], Field(min_length=3, max_length=3)] = Field(
-        default_factory=lambda: [1.0, 0.0, 0.0], description="NED direction (any length)."
+    length: Size = Field(10.0, description=f"[m], {_SIZE}")
+    duration: Duration = Field(15.0, description=f"[s], {_DURATION}")
+    direction: Annotated[
+        list[Annotated[Float, Field(ge=-_MAX_DIRECTION, le=_MAX_DIRECTION)]],
+        Field(min_length=3, max_length=3),
+    ] = Field(
+        default_factory=lambda: [1.0, 0.0, 0.0],
+        description=f"NED direction (any length from {_MIN_DIRECTION:g}; components within "
+        f"+-{_MAX_DIRECTION:g}).",
     )
     accel_fraction: AccelFraction = 0.2
 
@@ -260,9 +370,11 @@ class LineParams(NamedTaskParams):
 
     @model_validator(mode="after")
     def _direction(self) -> LineParams:
-        if float(np.linalg.norm(self.direction)) < 1e-12:
+        if float(np.linalg.norm(self.direction)) < _MIN_DIRECTION:
             raise custom_error(
-                f"{HERE}.direction = {self.direction} must be non-zero", ".direction"
+                f"{HERE}.direction = {[fmt(x) for x in self.direction]} is too short; its "
+                f"length must be at least {fmt(_MIN_DIRECTION)}",
+                ".direction",
             )
         return self
 
@@ -275,16 +387,28 @@ class OdinParams(NamedTaskParams):
         "hover 40 s, trapezoidal velocity (paper section 4.3)"
     )
 
-    depth: Float = Field(2.0, description="[m] along +z")
-    sway: Float = Field(2.0, description="[m] along +y")
-    surge: Float = Field(2.0, description="[m] along +x")
-    segment_time: Positive = Field(120.0, description="[s] per move")
-    hover_time: NonNegative = Field(40.0, description="[s]")
+    depth: Offset = Field(2.0, description=f"[m] along +z, {_OFFSET}")
+    sway: Offset = Field(2.0, description=f"[m] along +y, {_OFFSET}")
+    surge: Offset = Field(2.0, description=f"[m] along +x, {_OFFSET}")
+    segment_time: Duration = Field(120.0, description=f"[s] per move, {_DURATION}")
+    hover_time: Time = Field(40.0, description=f"[s], 0 or [{MIN_SPACING:g}, {MAX_TIME:g}]")
     accel_fraction: AccelFraction = 0.2
-    dt: Positive = Field(0.5, description="Suggested planning step [s].")
+    dt: Step = Field(
+        0.5, description=f"Suggested planning step [s], {_STEP} and at most the horizon."
+    )
 
     def horizon(self) -> float:
         return 3 * self.segment_time + self.hover_time
+
+    @model_validator(mode="after")
+    def _hover(self) -> OdinParams:
+        if 0.0 < self.hover_time < MIN_SPACING:
+            raise custom_error(
+                f"{HERE}.hover_time = {fmt(self.hover_time)} is out of range; allowed 0 or "
+                f"[{fmt(MIN_SPACING)}, {fmt(MAX_TIME)}] s",
+                ".hover_time",
+            )
+        return self
 
 
 #: The named tasks: name -> the declared model of their parameters (in listing order).

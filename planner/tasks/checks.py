@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from models.errors import InvalidRequestError
+from planner.requests.common import MAX_POSITION, MAX_TIME, MIN_SPACING
 
 __all__ = [
     "as_times",
@@ -82,7 +83,8 @@ def numeric_array(value: Any, field: str) -> np.ndarray:
 
 
 def valid_times(value: Any, field: str, min_points: int = 2) -> np.ndarray:
-    """Task times [s]: 1-D, finite, starting at 0 and strictly increasing."""
+    """Task times [s]: 1-D, finite, starting at 0, strictly increasing, at least
+    ``MIN_SPACING`` (1 ms) apart and at most ``MAX_TIME`` (one day)."""
     t = numeric_array(value, field)
     if t.ndim != 1:
         raise bad(f"{field} must be a 1-D list of times [s], got shape {t.shape}", field)
@@ -104,11 +106,19 @@ def valid_times(value: Any, field: str, min_points: int = 2) -> np.ndarray:
             "times must increase strictly",
             f"{field}[{i}]",
         )
+    if np.any(steps < MIN_SPACING) or t[-1] > MAX_TIME:
+        i = int(np.flatnonzero(steps < MIN_SPACING)[0]) + 1 if np.any(steps < MIN_SPACING) else -1
+        raise bad(
+            f"{field}[{i}] = {t[i]:.4g} s is out of range; times must be at least "
+            f"{MIN_SPACING:g} s apart and at most {MAX_TIME:g} s",
+            f"{field}[{i % len(t)}]",
+        )
     return t
 
 
 def valid_points(value: Any, field: str, n: int) -> np.ndarray:
-    """``n`` finite ``[x, y, z]`` points [m], ``(n, 3)``."""
+    """``n`` finite ``[x, y, z]`` points [m], ``(n, 3)``, each coordinate within
+    ``+-MAX_POSITION`` (100 km)."""
     p = numeric_array(value, field)
     if p.ndim != 2 or p.shape[1] != 3:
         raise bad(f"{field} must be a list of [x, y, z] points [m], got shape {p.shape}", field)
@@ -117,6 +127,14 @@ def valid_points(value: Any, field: str, n: int) -> np.ndarray:
     for i in range(n):
         if not np.all(np.isfinite(p[i])):
             raise bad(f"{field}[{i}] = {p[i].tolist()} is not finite [m]", f"{field}[{i}]")
+    far = np.flatnonzero(np.abs(p).max(axis=1) > MAX_POSITION)
+    if far.size:
+        i = int(far[0])
+        raise bad(
+            f"{field}[{i}] = {[float(f'{x:.4g}') for x in p[i]]} m is out of range; each "
+            f"coordinate must be within +-{MAX_POSITION:g} m",
+            f"{field}[{i}]",
+        )
     return p
 
 

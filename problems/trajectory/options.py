@@ -20,12 +20,13 @@ normalised terms documented in :mod:`problems.trajectory.transcription`). The pl
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from typing import Annotated, Any, ClassVar, Literal, TypeVar
 
-from pydantic import Field, Strict, field_validator
+from pydantic import AfterValidator, Field, Strict, field_validator
 
-from models.declared import Declared, DeclaredRoot, Float, Int
+from models.declared import HERE, Declared, DeclaredRoot, Float, Int, custom_error, fmt, full_match
 
 __all__ = [
     "HSL_LIBRARY_ENV",
@@ -50,11 +51,49 @@ HSL_LIBRARY_ENV = "UVMS_PLANNER_HSLLIB"
 
 S = TypeVar("S", bound=Declared)
 
-Positive = Annotated[Float, Field(gt=0.0)]
-NonNegative = Annotated[Float, Field(ge=0.0)]
 #: A positive number of seconds, or infinity for "no limit" (NaN refused).
 Budget = Annotated[float, Strict(), Field(gt=0.0)]
-Count = Annotated[Int, Field(ge=0)]
+#: An IPOPT tolerance (scaled NLP error or constraint violation).
+Tolerance = Annotated[Float, Field(ge=1e-14, le=1e3, description="[1e-14, 1e3]")]
+#: A barrier parameter or bound push.
+Barrier = Annotated[Float, Field(ge=1e-20, le=1e3, description="[1e-20, 1e3]")]
+#: An objective weight (dimensionless).
+Weight = Annotated[Float, Field(ge=0.0, le=1e6, description="[0, 1e6]")]
+
+# The compiler is a command the planner runs and its flags reach that command: refused
+# unless they look like a C compiler (a name on PATH containing "cc" or "clang", no path)
+# and optimisation / code-generation flags (no -o, -wrapper, -fplugin, @file, ...).
+COMPILER_RE = r"[A-Za-z0-9_.+-]*(?:cc|clang)[A-Za-z0-9_.+-]*"
+COMPILER_FLAG_RE = (
+    r"-O[0-3sgz]?|-g0?|-ffast-math|-fno-math-errno|-fno-trapping-math|-funroll-loops"
+    r"|-fomit-frame-pointer|-m(?:arch|tune|cpu)=[A-Za-z0-9_.-]{1,32}"
+)
+
+
+def _matching(regex: str, what: str) -> Any:
+    def check(value: str) -> str:
+        if len(value) > 64 or not re.fullmatch(regex, value):
+            raise custom_error(f"{HERE} = {fmt(value)} is not {what}")
+        return value
+
+    return AfterValidator(check)
+
+
+Compiler = Annotated[
+    str,
+    Strict(),
+    _matching(COMPILER_RE, "a C compiler name (a command on PATH containing 'cc' or 'clang')"),
+    Field(
+        json_schema_extra={"pattern": full_match(COMPILER_RE), "maxLength": 64},
+        description="A C compiler on PATH.",
+    ),
+]
+CompilerFlag = Annotated[
+    str,
+    Strict(),
+    _matching(COMPILER_FLAG_RE, "an allowed compiler flag (-O*, -g, -march=, -ffast-math, ...)"),
+    Field(json_schema_extra={"pattern": full_match(COMPILER_FLAG_RE)}),
+]
 
 
 class NLPOptions(DeclaredRoot):
@@ -76,7 +115,12 @@ class NLPOptions(DeclaredRoot):
         Compile the stage functions to C with the system compiler (falls back to the
         interpreted CasADi virtual machine, with a one-line warning, if none is found).
     compiler, compiler_flags
-        The C compiler command and its flags (default ``gcc -O1``).
+        The C compiler command and its flags (default ``gcc -O1``): a command name on
+        ``PATH`` containing ``cc`` or ``clang`` (never a path), and at most 16 flags from
+        ``-O*``, ``-g``, ``-march=``/``-mtune=``/``-mcpu=``, ``-ffast-math``,
+        ``-fno-math-errno``, ``-fno-trapping-math``, ``-funroll-loops``,
+        ``-fomit-frame-pointer`` (the compiler is run by the planner: nothing else may reach
+        its command line).
     solver
         NLP solver plugin (``"ipopt"``).
     """
@@ -86,8 +130,11 @@ class NLPOptions(DeclaredRoot):
     integrator: Literal["trapezoidal", "hermite-simpson"] = "trapezoidal"
     rate_constraints: bool = True
     jit: bool = True
-    compiler: Annotated[str, Strict(), Field(min_length=1)] = "gcc"
-    compiler_flags: tuple[Annotated[str, Strict()], ...] = ("-O1",)
+    compiler: Compiler = "gcc"
+    compiler_flags: Annotated[
+        tuple[CompilerFlag, ...],
+        Field(max_length=16, description="Optimisation and code-generation flags."),
+    ] = ("-O1",)
     solver: Literal["ipopt"] = "ipopt"
 
     @classmethod
@@ -127,12 +174,12 @@ class NLPWeights(Declared):
 
     where: ClassVar[str] = "weights"
 
-    acceleration: NonNegative = 1.0
-    jerk: NonNegative = 0.01
-    drag: NonNegative = 1.0
-    effort: NonNegative = 1.0
-    smoothness: NonNegative = 0.01
-    velocity: NonNegative = 0.0
+    acceleration: Weight = 1.0
+    jerk: Weight = 0.01
+    drag: Weight = 1.0
+    effort: Weight = 1.0
+    smoothness: Weight = 0.01
+    velocity: Weight = 0.0
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any] | NLPWeights | None) -> NLPWeights:
@@ -146,18 +193,19 @@ class NLPSettings(DeclaredRoot):
     ----------
     ee_tolerance
         Half-width ``tol`` [m] of the end-effector band ``|p_ee(q_k) - p_ref,k| <= tol`` at
-        every node (per axis).
+        every node (per axis), in ``[1e-6, 10]`` m.
     roll_pitch_limit
-        ``|roll|, |pitch| <= limit`` [rad] (keeps away from the ZYX Euler singularity).
+        ``|roll|, |pitch| <= limit`` [rad], in ``[0.001, pi/2)`` (keeps away from the ZYX
+        Euler singularity).
     terminal_rest
         Impose ``w_N = 0`` and ``w_dot_N = 0``.
     weights
         :class:`NLPWeights`.
     tol, acceptable_tol, constr_viol_tol
         IPOPT tolerances (scaled NLP error; absolute constraint violation of the scaled
-        rows).
+        rows), in ``[1e-14, 1e3]``.
     max_iter
-        IPOPT iteration limit.
+        IPOPT iteration limit, in ``[0, 100000]``.
     max_wall_time
         IPOPT wall-time limit [s] (``inf``: none). Exceeding it raises
         :class:`~models.errors.PlanningTimeout`.
@@ -171,32 +219,35 @@ class NLPSettings(DeclaredRoot):
         default name on the loader path); a missing library is a ``SolverError`` naming
         this field.
     mu_min
-        Smallest barrier parameter. Raised from IPOPT's 1e-11 to 1e-9: a primal-dual
-        warm start at a converged point otherwise lets the adaptive update drop to the
-        floor at once and crawl (31 instead of 12 iterations measured at N = 200).
+        Smallest barrier parameter, in ``[1e-20, 1e3]``. Raised from IPOPT's 1e-11 to
+        1e-9: a primal-dual warm start at a converged point otherwise lets the adaptive
+        update drop to the floor at once and crawl (31 instead of 12 iterations measured
+        at N = 200).
     warm_mu_init, warm_bound_push
-        Barrier parameter and bound pushes of a primal-dual warm start.
+        Barrier parameter and bound pushes of a primal-dual warm start, in ``[1e-20, 1e3]``.
     print_level
-        IPOPT verbosity (0 silent).
+        IPOPT verbosity, 0 (silent) to 12.
     """
 
     where: ClassVar[str] = "settings"
 
-    ee_tolerance: Positive = 1e-3
-    roll_pitch_limit: Annotated[Float, Field(gt=0.0, lt=math.pi / 2)] = math.radians(30.0)
+    ee_tolerance: Annotated[Float, Field(ge=1e-6, le=10.0, description="[m], [1e-6, 10]")] = 1e-3
+    roll_pitch_limit: Annotated[
+        Float, Field(ge=1e-3, lt=math.pi / 2, description="[rad], [0.001, pi/2)")
+    ] = math.radians(30.0)
     terminal_rest: bool = False
     weights: NLPWeights = Field(default_factory=NLPWeights)
-    tol: Positive = 1e-6
-    acceptable_tol: Positive = 1e-4
-    constr_viol_tol: Positive = 1e-6
-    max_iter: Count = 500
+    tol: Tolerance = 1e-6
+    acceptable_tol: Tolerance = 1e-4
+    constr_viol_tol: Tolerance = 1e-6
+    max_iter: Annotated[Int, Field(ge=0, le=100_000, description="[0, 100000]")] = 500
     max_wall_time: Budget = math.inf
     mu_strategy: Literal["monotone", "adaptive"] = "adaptive"
     linear_solver: Literal["mumps", "ma27", "ma57", "ma77", "ma86", "ma97"] = "mumps"
-    mu_min: Positive = 1e-9
-    warm_mu_init: Positive = 1e-4
-    warm_bound_push: Positive = 1e-6
-    print_level: Count = 0
+    mu_min: Barrier = 1e-9
+    warm_mu_init: Barrier = 1e-4
+    warm_bound_push: Barrier = 1e-6
+    print_level: Annotated[Int, Field(ge=0, le=12, description="[0, 12]")] = 0
 
     @field_validator("weights", mode="before")
     @classmethod
