@@ -3,14 +3,13 @@
 A plan file is a numpy ``.npz`` archive with the arrays ``t, q, w, w_dot, F, ee, ee_ref``
 (and ``ee_raw`` if present) plus one UTF-8 JSON string ``meta`` holding the format
 version, the robot, method, options, faults, stats and metrics. Nothing is pickled:
-files are loaded with ``allow_pickle=False``.
+files are read by :func:`planner.plan_file.read_plan_file`, which checks every member.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import zipfile
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,11 +17,10 @@ import numpy as np
 
 from models._arrays import readonly as _ro
 from models.errors import PlanFileError
+from planner.plan_file import ARRAYS as _ARRAYS
+from planner.plan_file import PLAN_FORMAT, read_plan_file
 
 __all__ = ["PLAN_FORMAT", "Plan"]
-
-PLAN_FORMAT = "uvms-planner/plan/1"
-_ARRAYS = ("t", "q", "w", "w_dot", "F", "ee", "ee_ref")
 
 
 @dataclass(frozen=True)
@@ -117,39 +115,18 @@ class Plan:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Plan:
-        """Read a plan file written by :meth:`save`.
+        """Read a plan file written by :meth:`save` (checked: :mod:`planner.plan_file`).
 
         Raises
         ------
         PlanFileError
-            The file is missing, corrupt, or of another format version.
+            The file is missing, corrupt, inconsistent or of another format version (the
+            message names the file, ``field`` the member or metadata field).
         """
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                contents = {k: data[k] for k in data.files}
-        except FileNotFoundError:
-            raise PlanFileError(f"{path}: no such plan file", field="path") from None
-        except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
-            raise PlanFileError(f"{path}: not a readable plan file ({exc})", field="path") from exc
-        if "meta" not in contents:
-            raise PlanFileError(f"{path}: no 'meta' entry: not a uvms-planner plan", field="meta")
-        try:
-            meta = json.loads(str(contents["meta"]))
-        except json.JSONDecodeError as exc:
-            raise PlanFileError(f"{path}: corrupt metadata ({exc})", field="meta") from exc
-        fmt = meta.get("format")
-        if fmt != PLAN_FORMAT:
-            raise PlanFileError(
-                f"{path}: plan format {fmt!r} is not supported "
-                f"(this version reads {PLAN_FORMAT!r})",
-                field="format",
-            )
-        missing = [k for k in _ARRAYS if k not in contents]
-        if missing:
-            raise PlanFileError(f"{path}: missing arrays {missing}", field=missing[0])
+        arrays, meta = read_plan_file(path)
         return cls(
-            **{k: contents[k] for k in _ARRAYS},
-            ee_raw=contents.get("ee_raw"),
+            **{k: arrays[k] for k in _ARRAYS},
+            ee_raw=arrays.get("ee_raw"),
             method=meta.get("method", ""),
             robot_name=meta.get("robot", ""),
             task_name=meta.get("task", ""),
