@@ -316,3 +316,162 @@ def test_plan_job_in_process_robot_file_and_errors() -> None:
     bad = batch.plan_job("bad", {**req, "colour": "red"})
     assert bad["status"] == "failed" and bad["plan"] is None
     assert bad["error"]["code"] == "invalid_request" and bad["error"]["field"] == "colour"
+
+
+# ------------------------------------------------------------- failures that stay alone
+
+NON_FINITE = """
+[[jobs]]
+id = "inf-time"
+robot = "paper-uvms"
+task = {name = "square", params = {harmonics = 8, dt = 0.1}}
+method = "pseudoinverse"
+faults = [{actuator = 0, time = inf}]
+
+[[jobs]]
+id = "nan-budget"
+robot = "paper-uvms"
+task = {name = "square", params = {harmonics = 8, dt = 0.1}}
+method = "pseudoinverse"
+allowed_planning_time = nan
+
+[[jobs]]
+id = "fine"
+robot = "paper-uvms"
+task = {name = "square", params = {harmonics = 8, dt = 0.1}}
+method = "pseudoinverse"
+"""
+
+
+def _strict_json(line: str) -> dict:
+    def refuse(name: str) -> None:
+        raise ValueError(f"{name} in a summary line")
+
+    return json.loads(line, parse_constant=refuse)
+
+
+def test_non_finite_jobs_fail_alone_and_resume_runs_them_again(tmp_path: Path) -> None:
+    path = tmp_path / "m.toml"
+    path.write_text(NON_FINITE, encoding="utf-8")
+    jobs = batch.load_manifest(path)
+    out = tmp_path / "out"
+    result = batch.run_jobs(jobs, out, workers=1, progress=False)
+    recs = result.by_id()
+    assert recs["fine"].ok
+    assert recs["inf-time"].error["field"] == "faults[0].time"
+    assert recs["nan-budget"].error["field"] == "allowed_planning_time"
+    assert all(r.error["code"] == "invalid_request" for r in (recs["inf-time"], recs["nan-budget"]))
+    lines = [_strict_json(x) for x in (out / "summary.jsonl").read_text().splitlines()]
+    assert {x["id"]: x["request"].get("allowed_planning_time") for x in lines}[
+        "nan-budget"
+    ] == "NaN"
+    again = batch.run_jobs(jobs, out, workers=1, resume=True, progress=False)
+    assert again.skipped == ("fine",)
+    assert sorted(r.id for r in again.records) == ["inf-time", "nan-budget"]
+    assert again.n_failed == 2
+
+
+def test_ids_that_sanitise_alike_get_their_own_plan_files(tmp_path: Path) -> None:
+    ids = ["x/y", "x_y", "x:y"]
+    requests = [
+        {
+            "id": jid,
+            "robot": "paper-uvms",
+            "task": SHORT_SQUARE,
+            "method": "pseudoinverse",
+            "faults": [{"actuator": i, "time": 1.0}],
+        }
+        for i, jid in enumerate(ids)
+    ]
+    jobs = batch.jobs_from_requests(requests)
+    assert len({j.file_stem for j in jobs}) == 3 and jobs[1].file_stem == "x_y"
+    result = batch.run_jobs(jobs, tmp_path, workers=1, progress=False)
+    assert result.n_ok == 3
+    assert len(list(tmp_path.glob("*.npz"))) == 3
+    for i, job in enumerate(jobs):
+        assert planner.Plan.load(tmp_path / f"{job.file_stem}.npz").faults == ((i, 1.0),)
+    with pytest.raises(InvalidRequestError, match=r"letter case") as info:
+        batch.jobs_from_requests([{**requests[0], "id": "Job"}, {**requests[1], "id": "job"}])
+    assert info.value.field == "jobs[1].id"
+
+
+def test_resume_reruns_jobs_whose_plan_file_is_corrupt(tmp_path: Path) -> None:
+    from test_plan_file import _crafted
+
+    requests = [
+        {"robot": "paper-uvms", "task": SHORT_SQUARE, "method": "pseudoinverse", "faults": f}
+        for f in ([], [{"actuator": 1, "time": 1.0}], [{"actuator": 2, "time": 1.0}])
+    ]
+    jobs = batch.jobs_from_requests(requests)
+    batch.run_jobs(jobs, tmp_path, workers=1, progress=False)
+    first = tmp_path / f"{jobs[0].file_stem}.npz"
+    first.write_bytes(_crafted()["q NaN"])  # a valid zip holding NaN (it used to load)
+    second = tmp_path / f"{jobs[1].file_stem}.npz"
+    second.write_bytes(second.read_bytes()[: second.stat().st_size // 2])
+    again = batch.run_jobs(jobs, tmp_path, workers=1, resume=True, progress=False)
+    assert again.skipped == (jobs[2].id,)
+    assert sorted(r.id for r in again.records) == sorted([jobs[0].id, jobs[1].id])
+    assert again.n_failed == 0 and np.isfinite(planner.Plan.load(first).q).all()
+
+
+def _children(pid: int) -> list[int]:
+    """Pids whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rpartition(")")[2].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0]
+    except OSError:
+        return False
+    return state != "Z"  # a zombie has exited (nobody may reap it in a container)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+def test_workers_exit_when_the_batch_process_is_killed(tmp_path: Path) -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    slow = {"name": "square", "params": {"harmonics": 30, "dt": 0.005}}  # a few s per job
+    manifest = tmp_path / "m.jsonl"
+    manifest.write_text(
+        "\n".join(
+            json.dumps(
+                {"robot": "paper-uvms", "task": slow, "method": "pseudoinverse", "id": f"j{i}"}
+            )
+            for i in range(4)
+        ),
+        encoding="utf-8",
+    )
+    cmd = [sys.executable, "-m", "planner.cli", "batch", str(manifest), "-o", str(tmp_path / "o")]
+    parent = subprocess.Popen([*cmd, "--workers", "2", "--no-progress"], cwd=tmp_path)
+    children: list[int] = []
+    try:
+        deadline = time.monotonic() + 60.0
+        while len(_children(parent.pid)) < 3 and time.monotonic() < deadline:  # 2 + tracker
+            time.sleep(0.2)
+        children = _children(parent.pid)
+        assert len(children) >= 3, children
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=10)
+        deadline = time.monotonic() + 10.0
+        while any(_alive(c) for c in children) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert [c for c in children if _alive(c)] == []
+    finally:  # never leave a process of this test behind
+        if parent.poll() is None:
+            parent.kill()
+            parent.wait(timeout=10)
+        for c in children:
+            if _alive(c):
+                os.kill(c, signal.SIGKILL)

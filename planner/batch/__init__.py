@@ -33,14 +33,22 @@ Modules: :mod:`~planner.batch.manifest` (manifests, sweeps, job ids),
 Output (``out_dir``)
 --------------------
 * ``<id>.npz``: the plan of each successful job (:meth:`planner.Plan.save`), written to a
-  temporary name then renamed, so a crash never leaves a half-written plan;
+  temporary name then renamed, so a crash never leaves a half-written plan. An id with
+  characters outside ``[A-Za-z0-9_.-]`` gets them replaced by ``_`` and ``~`` plus 8 hex
+  digits of its hash appended (:attr:`BatchJob.file_stem`), so ``"x/y"`` and ``"x_y"``
+  never share a file; ids differing only in letter case are refused;
 * ``summary.jsonl`` and ``summary.csv``: one line per finished job (``SUMMARY_COLUMNS``;
   the JSON line also holds the request and every scalar metric), appended and flushed as
   each job finishes, so a crash loses nothing that finished.
 
 ``resume=True`` keeps the jobs whose summary line says ``ok`` and whose plan file loads
-(:meth:`planner.Plan.load`), rewrites the summaries with just those lines, and runs the
-rest (failed jobs are run again). Without ``resume`` the summaries are started afresh.
+(:meth:`planner.Plan.load`, which checks every array), rewrites the summaries with just
+those lines, and runs the rest (failed jobs and corrupt plan files are run again). Without
+``resume`` the summaries are started afresh. A request holding values JSON cannot carry
+(``inf``, ``nan`` from TOML) fails alone with the decoder's error; its summary line spells
+them ``"Infinity"``, ``"NaN"``.
+
+Local workers exit when the batch process dies (``kill -9``): each watches its parent.
 """
 
 from planner.batch.manifest import BatchJob, expand_sweep, job_id, jobs_from_requests, load_manifest

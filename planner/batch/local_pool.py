@@ -4,12 +4,18 @@ At most ``workers`` jobs are in flight, so when a worker dies (``BrokenProcessPo
 suspects are known: the pool is restarted, the suspects are re-run one at a time, and a
 job that kills its worker when running alone is recorded as failed (code
 ``worker_died``); the other jobs complete.
+
+When the parent dies (``kill -9`` of ``uvms-plan batch``) its workers exit within
+:data:`PARENT_POLL` seconds (each watches its parent's pid, :func:`exit_with_parent`),
+and with them the ``multiprocessing`` resource tracker, which ends when the last process
+holding its pipe is gone.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -18,9 +24,28 @@ from typing import Any
 from models.errors import UVMSPlannerError
 from planner.batch.manifest import BatchJob
 
-__all__ = ["JobFunction", "died", "run_local"]
+__all__ = ["PARENT_POLL", "JobFunction", "died", "exit_with_parent", "run_local"]
 
 JobFunction = Callable[[str, dict], dict]
+
+#: How often a worker checks that its parent is alive [s].
+PARENT_POLL = 0.5
+
+
+def exit_with_parent(parent: int, poll: float = PARENT_POLL) -> None:
+    """Pool initializer: end this worker process once ``parent`` (a pid) is gone.
+
+    A daemon thread compares ``os.getppid()`` with ``parent`` every ``poll`` seconds (an
+    orphan is re-parented, so its parent pid changes) and calls ``os._exit(1)``: nothing
+    of the dead parent's batch is left to finish.
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def died(job: BatchJob, message: str, code: str = "worker_died") -> dict:
@@ -48,7 +73,12 @@ def run_local(
     ctx = multiprocessing.get_context("spawn")
 
     def new_pool() -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+        return ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=ctx,
+            initializer=exit_with_parent,
+            initargs=(os.getpid(),),
+        )
 
     queue = deque(jobs)
     suspects: deque[BatchJob] = deque()

@@ -51,8 +51,7 @@ class BatchJob:
     Attributes
     ----------
     id
-        Stable id (also the plan file's stem, after replacing characters outside
-        ``[A-Za-z0-9_.-]`` by ``_``).
+        Stable id; also the plan file's stem (:attr:`file_stem`).
     request
         The plan request (JSON-able dict with ``schema`` and ``id``).
     """
@@ -62,8 +61,14 @@ class BatchJob:
 
     @property
     def file_stem(self) -> str:
-        """File-name-safe form of the id."""
-        return _FILE_SAFE.sub("_", self.id)
+        """The plan file's name without ``.npz``: the id itself when it is made of
+        ``[A-Za-z0-9_.-]`` only, else the id with every other character replaced by ``_``
+        and ``~`` plus 8 hex digits of its SHA-256 appended (``"x/y"`` -> ``x_y~...``): ``~``
+        never appears in a plain id, so two ids never share a file."""
+        if _FILE_SAFE.search(self.id) is None:
+            return self.id
+        digest = hashlib.sha256(self.id.encode("utf-8")).hexdigest()[:8]
+        return f"{_FILE_SAFE.sub('_', self.id)[:96]}~{digest}"
 
     @property
     def robot(self) -> str:
@@ -122,6 +127,7 @@ def jobs_from_requests(requests: Iterable[Mapping], where: str = "jobs") -> list
     """
     jobs: list[BatchJob] = []
     seen: dict[str, int] = {}
+    files: dict[str, int] = {}
     for i, req in enumerate(requests):
         if not isinstance(req, Mapping):
             raise InvalidRequestError(
@@ -139,7 +145,16 @@ def jobs_from_requests(requests: Iterable[Mapping], where: str = "jobs") -> list
             )
         seen[jid] = i
         body["id"] = jid
-        jobs.append(BatchJob(id=jid, request=body))
+        job = BatchJob(id=jid, request=body)
+        other = files.setdefault(job.file_stem.casefold(), i)
+        if other != i:
+            raise InvalidRequestError(
+                f"{where}[{i}].id: {jid!r} and {where}[{other}].id {jobs[other].id!r} differ only "
+                "in letter case: their plan files would be one file on a case-insensitive "
+                "file system",
+                field=f"{where}[{i}].id",
+            )
+        jobs.append(job)
     return jobs
 
 
@@ -200,9 +215,10 @@ def load_manifest(path: str | os.PathLike) -> list[BatchJob]:
     if p.suffix.lower() == ".toml":
         try:
             data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
+        except (tomllib.TOMLDecodeError, RecursionError) as exc:
+            reason = exc if isinstance(exc, tomllib.TOMLDecodeError) else "nested too deeply"
             raise InvalidRequestError(
-                f"manifest: {p} is not valid TOML ({exc})", field="manifest"
+                f"manifest: {p} is not valid TOML ({reason})", field="manifest"
             ) from None
         unknown = set(data) - {"jobs", "sweep"}
         if unknown:
@@ -221,9 +237,10 @@ def load_manifest(path: str | os.PathLike) -> list[BatchJob]:
                 continue
             try:
                 requests.append(json.loads(line))
-            except json.JSONDecodeError as exc:
+            except (json.JSONDecodeError, RecursionError) as exc:
+                reason = exc.msg if isinstance(exc, json.JSONDecodeError) else "nested too deeply"
                 raise InvalidRequestError(
-                    f"manifest: {p} line {lineno} is not JSON ({exc.msg})",
+                    f"manifest: {p} line {lineno} is not JSON ({reason})",
                     field=f"line {lineno}",
                 ) from None
     else:

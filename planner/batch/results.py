@@ -118,7 +118,7 @@ class JobRecord:
             "wall_time": _finite_or_none(self.wall_time),
             "worker": self.worker,
             "metrics": {k: _finite_or_none(v) for k, v in self.metrics.items()},
-            "request": self.request,
+            "request": _json_safe(self.request),
         }
 
     @classmethod
@@ -198,6 +198,22 @@ def _finite_or_none(v: Any) -> Any:
     if isinstance(v, float) and not math.isfinite(v):
         return None
     return v
+
+
+def _json_safe(value: Any) -> Any:
+    """``value`` as strict JSON: non-finite numbers as ``"NaN"``, ``"Infinity"``,
+    ``"-Infinity"`` (the wire's spelling), other non-JSON values (TOML dates) as text, so
+    that the summary line of a job whose request holds them is written (and the job fails
+    alone, with the decoder's message)."""
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return "NaN" if math.isnan(value) else ("Infinity" if value > 0 else "-Infinity")
+    if value is None or isinstance(value, str | int | float):
+        return value
+    return str(value)
 
 
 def _nan_if_none(v: Any) -> Any:
