@@ -14,6 +14,16 @@ A :class:`SolverCache` keeps
 * **in memory**, a small dict of ready objects (assembled NLPs with their IPOPT
   instances), least recently used evicted first.
 
+The on-disk cache has a size cap: ``max_disk_mb`` (default ``$UVMS_PLANNER_CACHE_MAX_MB``,
+else :data:`DEFAULT_MAX_MB` = 512 MiB; an entry of the paper robot is about 0.6 MB). After
+each publication the least recently used entries (last found by :meth:`SolverCache.entry`
+or published) are deleted until the entries fit, with these guarantees for processes
+sharing the folder: the entry just published is kept; an entry used in the last
+``eviction_grace`` seconds (default 60) is kept, so a process that has just found an entry
+can load it; an evicted entry is first renamed away atomically, so a reader sees a whole
+entry or none (then it rebuilds); evictions are serialised by an advisory lock on
+``.lock`` (POSIX). Build folders left by a crashed builder are removed after an hour.
+
 Keys are the SHA-256 of a canonical JSON of what determines the built object (robot
 fingerprint, options, source-code version) plus the CasADi version and the platform.
 
@@ -24,9 +34,11 @@ factory that creates the shared default instance on first use; pass a
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import json
+import math
 import os
 import platform
 import shutil
@@ -34,18 +46,31 @@ import tempfile
 import threading
 import time
 from collections import OrderedDict
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: evictions are not serialised
+    fcntl = None  # type: ignore[assignment]
 
 import casadi as ca
 
 from models.errors import InvalidRequestError
 
-__all__ = ["ENV_VAR", "SolverCache", "default_cache"]
+__all__ = ["DEFAULT_MAX_MB", "ENV_VAR", "MAX_MB_ENV_VAR", "SolverCache", "default_cache"]
 
 ENV_VAR = "UVMS_PLANNER_CACHE"
+#: Environment variable of the on-disk size cap [MiB].
+MAX_MB_ENV_VAR = "UVMS_PLANNER_CACHE_MAX_MB"
+#: Default on-disk size cap [MiB].
+DEFAULT_MAX_MB = 512.0
 _META = "meta.json"
+_LOCK = ".lock"
+_EVICTED = ".evicted-"
+#: A hidden build folder older than this [s] was left by a builder that died.
+_STALE_BUILD_SECONDS = 3600.0
 
 
 class SolverCache:
@@ -61,6 +86,11 @@ class SolverCache:
         that lives as long as this object).
     max_memory_entries
         Number of ready objects kept in memory (least recently used evicted).
+    max_disk_mb
+        Size cap of the on-disk entries [MiB] (least recently used evicted after each
+        publication); ``None``: ``$UVMS_PLANNER_CACHE_MAX_MB``, else :data:`DEFAULT_MAX_MB`.
+    eviction_grace
+        An entry used less than this long ago [s] is never evicted.
     """
 
     def __init__(
@@ -69,6 +99,8 @@ class SolverCache:
         *,
         persistent: bool = True,
         max_memory_entries: int = 8,
+        max_disk_mb: float | None = None,
+        eviction_grace: float = 60.0,
     ) -> None:
         if (
             isinstance(max_memory_entries, bool)
@@ -87,6 +119,13 @@ class SolverCache:
             root = Path(directory) if directory is not None else self.default_directory()
         self._directory = root.expanduser()
         self._max = max_memory_entries
+        self.max_disk_bytes = int(_size_cap(max_disk_mb) * 2**20)
+        if not (isinstance(eviction_grace, int | float) and eviction_grace >= 0.0):
+            raise InvalidRequestError(
+                f"eviction_grace: must be a number of seconds >= 0, got {eviction_grace!r}",
+                field="eviction_grace",
+            )
+        self.eviction_grace = float(eviction_grace)
         self._memory: OrderedDict[str, Any] = OrderedDict()
         self._lock = threading.RLock()
         self._key_locks: dict[str, threading.Lock] = {}
@@ -139,12 +178,15 @@ class SolverCache:
 
     # -- on disk ------------------------------------------------------------------------
     def entry(self, key: str) -> tuple[Path, dict] | None:
-        """``(folder, meta)`` of a complete on-disk entry, or ``None``."""
+        """``(folder, meta)`` of a complete on-disk entry, or ``None``; marks it used (the
+        eviction order)."""
         folder = self._directory / key
         try:
             meta = json.loads((folder / _META).read_text())
         except (OSError, ValueError):
             return None
+        with contextlib.suppress(OSError):  # a read-only cache is still a cache
+            os.utime(folder / _META)
         return folder, meta
 
     def publish(self, key: str, build: Callable[[Path], Mapping[str, Any]]) -> tuple[Path, dict]:
@@ -175,7 +217,81 @@ class SolverCache:
         found = self.entry(key)
         if found is None:  # pragma: no cover - only if the folder vanished meanwhile
             raise OSError(f"solver cache entry {final} disappeared after publishing")
+        self.evict(keep=key)
         return found
+
+    def _usage(self) -> list[tuple[float, int, str]]:
+        """``(last use, size in bytes, key)`` of every complete entry, oldest first."""
+        out = []
+        for folder in self._directory.iterdir():
+            if folder.name.startswith(".") or not folder.is_dir():
+                continue
+            try:
+                used = (folder / _META).stat().st_mtime
+                size = sum(f.stat().st_size for f in folder.iterdir() if f.is_file())
+            except OSError:  # incomplete, or being evicted by another process
+                continue
+            out.append((used, size, folder.name))
+        return sorted(out)
+
+    def _remove_leftovers(self, now: float) -> None:
+        """Folders of evictions and builds that a dead process left behind."""
+        for folder in self._directory.iterdir():
+            if not folder.name.startswith(".") or not folder.is_dir():
+                continue
+            with contextlib.suppress(OSError):
+                evicted = folder.name.startswith(_EVICTED)
+                if evicted or now - folder.stat().st_mtime > _STALE_BUILD_SECONDS:
+                    shutil.rmtree(folder, ignore_errors=True)
+
+    def evict(self, keep: str | None = None) -> list[str]:
+        """Delete least recently used entries until the rest fit in ``max_disk_bytes``.
+
+        ``keep`` and entries used within ``eviction_grace`` seconds are never deleted (the
+        cap may then be exceeded until they age). Returns the evicted keys.
+        """
+        if not self._directory.is_dir():
+            return []
+        self._remove_leftovers(time.time())
+        if sum(size for _, size, _ in self._usage()) <= self.max_disk_bytes:
+            return []  # the common case: no lock taken, no lock file made
+        removed: list[str] = []
+        with self._eviction_lock():
+            now = time.time()
+            usage = self._usage()
+            total = sum(size for _, size, _ in usage)
+            for _, size, key in usage:
+                if total <= self.max_disk_bytes:
+                    break
+                folder = self._directory / key
+                try:  # the mark may have moved since it was listed: look again
+                    recent = now - (folder / _META).stat().st_mtime < self.eviction_grace
+                except OSError:
+                    continue
+                if key == keep or recent:
+                    continue
+                gone = self._directory / f"{_EVICTED}{key[:16]}-{os.getpid()}-{time.time_ns()}"
+                try:
+                    os.rename(folder, gone)  # atomic: readers see the whole entry or none
+                except OSError:
+                    continue
+                shutil.rmtree(gone, ignore_errors=True)
+                total -= size
+                removed.append(key)
+        return removed
+
+    @contextlib.contextmanager
+    def _eviction_lock(self) -> Iterator[None]:
+        """An exclusive advisory lock on ``<directory>/.lock`` (no-op where unsupported)."""
+        if fcntl is None:  # pragma: no cover
+            yield
+            return
+        with open(self._directory / _LOCK, "a+b") as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(fh, fcntl.LOCK_UN)
 
     def entries(self) -> list[dict]:
         """Metadata of every complete on-disk entry (with ``size_bytes``)."""
@@ -209,6 +325,29 @@ class SolverCache:
             f"SolverCache(directory={str(self._directory)!r}, persistent={self.persistent}, "
             f"in_memory={len(self._memory)})"
         )
+
+
+def _size_cap(max_disk_mb: float | None) -> float:
+    """The on-disk size cap [MiB]: the argument, else ``$UVMS_PLANNER_CACHE_MAX_MB``, else
+    :data:`DEFAULT_MAX_MB`."""
+    where = "max_disk_mb"
+    value: Any = max_disk_mb
+    if value is None:
+        text = os.environ.get(MAX_MB_ENV_VAR)
+        if not text:
+            return DEFAULT_MAX_MB
+        where = MAX_MB_ENV_VAR
+        try:
+            value = float(text)
+        except ValueError:
+            value = text
+    ok = isinstance(value, int | float) and not isinstance(value, bool)
+    if not (ok and math.isfinite(value) and value > 0.0):
+        raise InvalidRequestError(
+            f"{where}: the solver cache's size cap must be a number of MiB > 0, got {value!r}",
+            field=where,
+        )
+    return float(value)
 
 
 @functools.lru_cache(maxsize=1)
