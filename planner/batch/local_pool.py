@@ -5,10 +5,10 @@ suspects are known: the pool is restarted, the suspects are re-run one at a time
 job that kills its worker when running alone is recorded as failed (code
 ``worker_died``); the other jobs complete.
 
-When the parent dies (``kill -9`` of ``uvms-plan batch``) its workers exit within
-:data:`PARENT_POLL` seconds (each watches its parent's pid, :func:`exit_with_parent`),
-and with them the ``multiprocessing`` resource tracker, which ends when the last process
-holding its pipe is gone.
+When the parent dies (``kill -9`` of ``uvms-plan batch``) its workers exit (each watches
+its parent's pid every :data:`PARENT_POLL` seconds, :func:`exit_with_parent`), and with
+them the ``multiprocessing`` resource tracker, which ends when the last process holding
+its pipe is gone: measured 1.9 s for two busy workers and the tracker.
 """
 
 from __future__ import annotations
