@@ -5,8 +5,9 @@ The service (:mod:`service.wire`), the batch runner (:mod:`planner.batch`) and
 ``planner.plan`` all validate with these models; the JSON Schema files the service ships
 are generated from them (``python -m service.schemas``). Decoding refuses, before any
 robot is loaded or solver built: unknown keys, wrong types (``true`` is not a number,
-``"10"`` is not a number), NaN/Infinity, sizes past the limits in
-:mod:`planner.requests.common`, names that are not plain names (never paths); errors are
+``"10"`` is not a number), NaN/Infinity, sizes past the limits and numbers outside the
+physical ranges of :mod:`planner.requests.common`, names that are not plain names (never
+paths); errors are
 :class:`~models.errors.InvalidRequestError` naming the request path (``task.samples.t``).
 """
 
