@@ -140,24 +140,24 @@ _T_BOUNDS = ((MAX_TIME, "s"),)
 _P_BOUNDS = ((MAX_POSITION, "m"),)
 _T_RANGE = f"from 0, at least {MIN_SPACING:g} s apart, at most {MAX_TIME:g} s"
 _P_RANGE = f"each coordinate within {_OFFSET}, also from p[0]"
-WaypointTimes = vector(
-    MAX_WAYPOINTS,
-    min_rows=2,
-    description=f"Waypoint times [s], increasing: {_T_RANGE}.",
-    bounds=_T_BOUNDS,
-)
-WaypointPoints = matrix(
-    MAX_WAYPOINTS, cols=3, description=f"Waypoints [m], NED offsets, {_P_RANGE}.", bounds=_P_BOUNDS
-)
-SampleTimes = vector(
-    MAX_SAMPLES,
-    min_rows=2,
-    description=f"Sample times [s], increasing: {_T_RANGE}.",
-    bounds=_T_BOUNDS,
-)
-SamplePoints = matrix(
-    MAX_SAMPLES, cols=3, description=f"Samples [m], NED offsets, {_P_RANGE}.", bounds=_P_BOUNDS
-)
+
+
+def _path_fields(max_rows: int, what: str) -> tuple[Any, Any]:
+    """Field types of the times and points of a path of at most ``max_rows`` rows."""
+    times = vector(
+        max_rows,
+        min_rows=2,
+        description=f"{what} times [s], increasing: {_T_RANGE}.",
+        bounds=_T_BOUNDS,
+    )
+    points = matrix(
+        max_rows, cols=3, description=f"{what}s [m], NED offsets, {_P_RANGE}.", bounds=_P_BOUNDS
+    )
+    return times, points
+
+
+WaypointTimes, WaypointPoints = _path_fields(MAX_WAYPOINTS, "Waypoint")
+SampleTimes, SamplePoints = _path_fields(MAX_SAMPLES, "Sample")
 
 
 class Waypoints(_Path):
