@@ -154,18 +154,7 @@ def _limits(value: Any) -> dict[str, tuple[float, float]] | np.ndarray:
             ):
                 raise custom_error(f"{HERE}.{key} must be [min, max] (finite numbers)", f".{key}")
             lo, hi = float(pair[0]), float(pair[1])
-            if max(abs(lo), abs(hi)) > MAX_FORCE:
-                raise custom_error(
-                    f"{HERE}.{key} = [{fmt(lo)}, {fmt(hi)}] is out of range; allowed within "
-                    f"[{fmt(-MAX_FORCE)}, {fmt(MAX_FORCE)}] N or N m",
-                    f".{key}",
-                )
-            if not hi - lo >= MIN_LIMIT_SPAN:
-                raise custom_error(
-                    f"{HERE}.{key} = [{fmt(lo)}, {fmt(hi)}]: min must be < max by at least "
-                    f"{fmt(MIN_LIMIT_SPAN)}",
-                    f".{key}",
-                )
+            _check_pair(lo, hi, f".{key}")
             out[key] = (lo, hi)
         return out
     try:
@@ -173,22 +162,22 @@ def _limits(value: Any) -> dict[str, tuple[float, float]] | np.ndarray:
     except Exception as exc:  # InvalidRequestError from the codec
         field = getattr(exc, "field", None) or HERE
         raise custom_error(str(exc), sub=field[len(HERE) :]) from None
-    if arr.size and np.abs(arr).max() > MAX_FORCE:
-        i = int(np.nonzero(np.abs(arr).max(axis=1) > MAX_FORCE)[0][0])
-        raise custom_error(
-            f"{HERE}[{i}] = [{fmt(arr[i, 0])}, {fmt(arr[i, 1])}] is out of range; allowed "
-            f"within [{fmt(-MAX_FORCE)}, {fmt(MAX_FORCE)}] N or N m",
-            f"[{i}]",
-        )
-    bad = np.nonzero(~(arr[:, 1] - arr[:, 0] >= MIN_LIMIT_SPAN))[0]
-    if bad.size:
-        i = int(bad[0])
-        raise custom_error(
-            f"{HERE}[{i}] = [{fmt(arr[i, 0])}, {fmt(arr[i, 1])}]: min must be < max by at "
-            f"least {fmt(MIN_LIMIT_SPAN)}",
-            f"[{i}]",
-        )
+    for i, (lo, hi) in enumerate(arr):
+        _check_pair(float(lo), float(hi), f"[{i}]")
     return arr
+
+
+def _check_pair(lo: float, hi: float, sub: str) -> None:
+    """``[lo, hi]`` within ``+-MAX_FORCE`` and ``hi - lo >= MIN_LIMIT_SPAN``."""
+    where = f"{HERE}{sub} = [{fmt(lo)}, {fmt(hi)}]"
+    if max(abs(lo), abs(hi)) > MAX_FORCE:
+        raise custom_error(
+            f"{where} is out of range; allowed within [{fmt(-MAX_FORCE)}, {fmt(MAX_FORCE)}] "
+            "N or N m",
+            sub,
+        )
+    if not hi - lo >= MIN_LIMIT_SPAN:
+        raise custom_error(f"{where}: min must be < max by at least {fmt(MIN_LIMIT_SPAN)}", sub)
 
 
 def _limits_json(value: Any) -> Any:
