@@ -304,6 +304,8 @@ def test_faults_without_authority_are_diagnosed_before_solving(paper_robot, nlp,
 
 
 def test_bounds_too_tight_give_a_diagnosis_not_a_hang(paper_robot, nlp, request_data):
+    # IPOPT proves local infeasibility after ~160 iterations (the clearance rows lengthen
+    # its restoration phase); 400 leaves room without letting a hang pass
     d = request_data
     lim = paper_robot.actuator_limits * 0.02  # 8 N horizontal, 4 N vertical, 1-4 N m joints
     t0 = time.perf_counter()
@@ -314,7 +316,7 @@ def test_bounds_too_tight_give_a_diagnosis_not_a_hang(paper_robot, nlp, request_
             d["q0"],
             masks=d["masks"],
             limits=lim,  # these are the limits themselves: no reserve below them
-            settings=NLPSettings(max_iter=150, thrust_reserve=0.0, heading_band=math.inf),
+            settings=NLPSettings(max_iter=400, thrust_reserve=0.0, heading_band=math.inf),
         )
     assert time.perf_counter() - t0 < 30.0
     msg = str(exc.value)

@@ -53,7 +53,10 @@ class Seabed(Declared):
 
     depth: Annotated[Float, Field(ge=-1.1e4, le=1.1e4, description="z of the plane [m]")] = None
     point: Position = None
-    normal: Annotated[list[Float], Field(min_length=3, max_length=3)] = None
+    normal: Annotated[
+        list[Annotated[Float, Field(ge=-1e3, le=1e3)]],
+        Field(min_length=3, max_length=3, description="a direction (normalised here)"),
+    ] = None
 
     @model_validator(mode="after")
     def _one_form(self) -> Seabed:
