@@ -19,7 +19,13 @@ from service.cli import (
     serve_main,
 )
 from service.client import PlannerClient
-from service.errors import NoReplyError, ServiceBusyError, ServiceError, ServiceUnreachableError
+from service.errors import (
+    AmbiguousReplyError,
+    NoReplyError,
+    ServiceBusyError,
+    ServiceError,
+    ServiceUnreachableError,
+)
 from service.server import DEFAULT_PREFIX, PlannerServer, RequestProcessor
 from service.wire import (
     CheckRequest,
@@ -41,6 +47,7 @@ serve = serve_main
 __all__ = [
     "DEFAULT_ENDPOINT",
     "DEFAULT_PREFIX",
+    "AmbiguousReplyError",
     "CheckRequest",
     "NoReplyError",
     "PlanReply",

@@ -65,7 +65,7 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
         help="Zenoh JSON5 config (TLS, transport/auth/usrpwd, access_control)",
     )
     parser.add_argument("--prefix", default=DEFAULT_PREFIX, help="key-space prefix")
-    parser.add_argument("--workers", type=int, default=2, help="planning worker threads")
+    parser.add_argument("--workers", type=int, default=2, help="requests planned at once")
     parser.add_argument(
         "--queue-size",
         type=int,
@@ -74,10 +74,24 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     )
     parser.add_argument(
         "--executor",
-        choices=["thread", "process"],
-        default="thread",
-        help="worker pool: threads (IPOPT releases the GIL) or processes (parallel "
-        "closed-form planning; ~1-2 s start-up per worker)",
+        choices=["process", "thread"],
+        default="process",
+        help="worker pool: warm worker processes (default; everything in parallel) or "
+        "threads (one plan at a time in effect: closed forms hold the GIL, IPOPT "
+        "serialises MUMPS; less memory)",
+    )
+    parser.add_argument(
+        "--no-warm",
+        dest="warm",
+        action="store_false",
+        help="do not load robots, dynamics and default NLP builds into the workers at start",
+    )
+    parser.add_argument(
+        "--shutdown-grace",
+        type=float,
+        default=2.0,
+        metavar="S",
+        help="seconds [s] running requests may finish at SIGTERM before they are stopped",
     )
     parser.add_argument(
         "--default-planning-time",
@@ -115,6 +129,8 @@ def run_serve(args: argparse.Namespace, stop: threading.Event | None = None) -> 
             workers=args.workers,
             queue_size=args.queue_size,
             executor=args.executor,
+            warm=args.warm,
+            shutdown_grace=args.shutdown_grace,
             robots=args.robots,
             default_planning_time=args.default_planning_time,
         )

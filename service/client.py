@@ -12,10 +12,24 @@ Error replies are raised as the :mod:`models.errors` exception of their code
 ``solver_failed`` -> ``SolverError``, ``busy`` -> ``ServiceBusyError``, ``internal`` ->
 ``ServiceError``); no reply before the timeout raises ``NoReplyError``, a session that
 cannot be opened ``ServiceUnreachableError`` (all three are ``ServiceError``).
+
+Who answers
+-----------
+Every query collects the replies of all queryables on its key (no consolidation) and
+reads each one's replier id (the Zenoh id of the replying session). Replies from more
+than one replier raise :class:`~service.errors.AmbiguousReplyError`, naming them: in the
+default configuration any local process can declare a queryable on the service's keys.
+With ``service_id`` (the ``<zid>`` of the service's liveliness token
+``<prefix>/alive/<zid>``, listed by :meth:`PlannerClient.services`) only that replier is
+believed and the others are logged and ignored. A replier id is what the replying
+session says it is: authenticity needs the access-control / TLS configuration (README,
+"Security").
 """
 
 from __future__ import annotations
 
+import logging
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -25,17 +39,25 @@ from numpy.typing import ArrayLike
 
 from models.errors import InvalidRequestError
 from service import wire
-from service.errors import NoReplyError, ServiceError, ServiceUnreachableError
+from service.errors import (
+    AmbiguousReplyError,
+    NoReplyError,
+    ServiceError,
+    ServiceUnreachableError,
+)
 from service.server import DEFAULT_PREFIX
 from service.zconfig import ConfigLike, client_config
 
 __all__ = ["PlannerClient"]
+
+log = logging.getLogger(__name__)
 
 #: Seconds the client waits beyond ``allowed_planning_time`` (transfer, encoding).
 REPLY_MARGIN = 5.0
 
 _JSON = zenoh.Encoding.APPLICATION_JSON
 _BLOCK = zenoh.CongestionControl.BLOCK
+_ZID = re.compile(r"[0-9a-f]{1,32}")
 
 
 def _faults(faults: Sequence[Any] | None) -> list[dict[str, Any]]:
@@ -48,6 +70,12 @@ def _faults(faults: Sequence[Any] | None) -> list[dict[str, Any]]:
             actuator, time_s = item
             out.append({"actuator": actuator, "time": time_s})
     return out
+
+
+def _zenoh_timeout(reply: zenoh.Reply) -> bool:
+    """Zenoh's own "Timeout" error at the end of a query (from the router), not a reply."""
+    err = reply.err
+    return err is not None and err.encoding != _JSON and err.payload.to_bytes() == b"Timeout"
 
 
 class PlannerClient:
@@ -66,9 +94,14 @@ class PlannerClient:
     config
         Zenoh configuration (file path, JSON5 text, dict or ``zenoh.Config``), e.g. with
         ``transport/auth/usrpwd`` credentials or TLS.
+    service_id
+        Zenoh id (hex) of the one service to believe (see the module notes); default:
+        whichever single service answers.
 
     Raises
     ------
+    InvalidRequestError
+        ``timeout`` is not positive or ``service_id`` is not a Zenoh id.
     ServiceUnreachableError
         The session cannot be opened (router unreachable, credentials refused).
     """
@@ -79,9 +112,18 @@ class PlannerClient:
         prefix: str = DEFAULT_PREFIX,
         timeout: float = 30.0,
         config: ConfigLike = None,
+        service_id: str | None = None,
     ) -> None:
         if not timeout > 0.0:
             raise InvalidRequestError(f"timeout = {timeout}: must be > 0 s", field="timeout")
+        if service_id is not None and not (
+            isinstance(service_id, str) and _ZID.fullmatch(service_id.lower())
+        ):
+            raise InvalidRequestError(
+                f"service_id = {service_id!r}: must be a Zenoh id (1-32 hex digits)",
+                field="service_id",
+            )
+        self.service_id = service_id.lower() if service_id is not None else None
         self.prefix = prefix.strip("/")
         self.timeout = float(timeout)
         cfg = client_config(config, connect=connect)
@@ -112,7 +154,9 @@ class PlannerClient:
         Raises
         ------
         UVMSPlannerError
-            The error reply's exception (by code); ``NoReplyError`` without a reply.
+            The error reply's exception (by code); ``NoReplyError`` without a reply (from
+            the pinned service); ``AmbiguousReplyError`` with replies from several
+            repliers and no ``service_id``.
         """
         if self._session is None:
             raise ServiceError("the client is closed")
@@ -124,15 +168,53 @@ class PlannerClient:
             encoding=_JSON if body is not None else None,
             timeout=wait,
             congestion_control=_BLOCK,
+            consolidation=zenoh.ConsolidationMode.NONE,  # every replier's answer
+            target=zenoh.QueryTarget.ALL,
         )
+        by_replier: dict[str, zenoh.Reply] = {}
         for reply in replies:
-            if reply.ok is not None:
-                return reply.ok.payload.to_bytes()
-            raise wire.exception_from_error(reply.err.payload.to_bytes())
+            if reply.replier_id is not None and not _zenoh_timeout(reply):
+                by_replier.setdefault(str(reply.replier_id.zid), reply)
+        reply = self._believed(key, by_replier, wait)
+        if reply.ok is not None:
+            return reply.ok.payload.to_bytes()
+        raise wire.exception_from_error(reply.err.payload.to_bytes())
+
+    def _believed(self, key: str, by_replier: dict[str, zenoh.Reply], wait: float) -> zenoh.Reply:
+        """The one reply to believe (see the module notes)."""
+        pinned = self.service_id
+        others = sorted(z for z in by_replier if z != pinned)
+        if pinned is not None and others:
+            log.warning("ignored replies on %r from %s: not the service %s", key, others, pinned)
+        if pinned is not None and pinned in by_replier:
+            return by_replier[pinned]
+        if pinned is None and len(others) == 1:
+            return by_replier[others[0]]
+        if pinned is None and others:
+            raise AmbiguousReplyError(
+                f"replies on {key!r} came from {len(others)} repliers: {', '.join(others)}; "
+                "another process answers on the service's key space (a forged service?). "
+                "Pin the genuine one with PlannerClient(service_id=...) (the ids of "
+                "PlannerClient.services()) and configure access control / TLS"
+            )
+        who = f"service {pinned}" if pinned is not None else "the service"
+        heard = f"; replies came only from {', '.join(others)}" if others else ""
         raise NoReplyError(
-            f"no reply on {key!r} within {wait:g} s (service not running, unreachable, "
-            "or access refused)"
+            f"no reply from {who} on {key!r} within {wait:.4g} s (not running, unreachable, "
+            f"access refused, or a body over the service's size limit){heard}"
         )
+
+    def services(self, timeout: float = 2.0) -> list[str]:
+        """Zenoh ids of the services alive on this prefix (their liveliness tokens
+        ``<prefix>/alive/<zid>``); a token proves as little as a replier id (see the
+        module notes)."""
+        if self._session is None:
+            raise ServiceError("the client is closed")
+        found = set()
+        for reply in self._session.liveliness().get(f"{self.prefix}/alive/*", timeout=timeout):
+            if reply.ok is not None:
+                found.add(str(reply.ok.key_expr).rsplit("/", 1)[-1])
+        return sorted(found)
 
     # ----------------------------------------------------------------- API
     def plan(

@@ -8,14 +8,21 @@ software catches them too::
     └── ServiceError            the service failed (wire code "internal")
         ├── ServiceBusyError    the worker queue is full (wire code "busy")
         ├── ServiceUnreachableError  the client cannot open its session (client side only)
-        └── NoReplyError        no reply before the client's timeout (client side only)
+        ├── NoReplyError        no reply before the client's timeout (client side only)
+        └── AmbiguousReplyError more than one replier answered (client side only)
 """
 
 from __future__ import annotations
 
 from models.errors import UVMSPlannerError
 
-__all__ = ["NoReplyError", "ServiceBusyError", "ServiceError", "ServiceUnreachableError"]
+__all__ = [
+    "AmbiguousReplyError",
+    "NoReplyError",
+    "ServiceBusyError",
+    "ServiceError",
+    "ServiceUnreachableError",
+]
 
 
 class ServiceError(UVMSPlannerError):
@@ -41,3 +48,11 @@ class ServiceUnreachableError(ServiceError):
     router refused it (e.g. missing or wrong ``transport/auth/usrpwd`` credentials)."""
 
     code = "unreachable"
+
+
+class AmbiguousReplyError(ServiceError):
+    """Replies came from more than one Zenoh session (replier id): another process answers
+    on the service's key space, possibly with forged plans. Pin the genuine service with
+    ``PlannerClient(service_id=...)`` and configure access control / TLS."""
+
+    code = "ambiguous_reply"

@@ -12,32 +12,68 @@ Time budget
 server: queueing time is part of it. The rest is passed to the planner as its budget; a
 request whose budget is spent before planning starts, or whose plan comes back after it,
 is answered ``timed_out``.
+
+A closed-form request whose grid cannot be integrated in the time left is refused up
+front (``timed_out``, "refused: ..."), from a cost model measured on the 2-core
+reference machine (``paper-uvms`` and ``odin``, both closed-form methods, ``dt`` 0.5 to
+0.01 s): 220-560 us per integration step (``duration / dt x substeps`` steps) and
+95-210 us per grid interval for the feedforward allocation that follows. The model uses
+:data:`CLOSED_FORM_STEP_TIME` and :data:`CLOSED_FORM_INTERVAL_TIME`, half the fastest
+figures, so a request is refused only when it could not be planned in time even on a
+machine twice as fast; the rest is stopped by the deadline the resolution checks every 64
+steps. The estimated allocation time is kept back from the resolution's deadline so that
+a resolution finishing just in time still leaves room for the allocation.
+
+Numerical warnings
+------------------
+Floating-point events (overflow, invalid value, division by zero) of a request are
+counted (``np.errstate(call=...)``, per request and thread), not printed; a worker
+process (one request at a time) also counts any other ``RuntimeWarning``. The count is in
+the request's log line (``numerical_warnings=37``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
 import threading
 import time
-from collections import OrderedDict
+import warnings
+from collections import Counter, OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 import models
 import planner
+from models.declared import fmt
 from models.errors import InvalidRequestError, PlanningTimeout, UnknownNameError
 from planner.requests import MAX_PLANNING_TIME
+from planner.requests.options import ClosedFormOptions
 from service import wire
-from service.errors import ServiceError
+from service.redact import public_error
 
-__all__ = ["Outcome", "RequestProcessor", "init_worker", "process_in_worker", "warm_worker"]
+__all__ = [
+    "CLOSED_FORM_INTERVAL_TIME",
+    "CLOSED_FORM_STEP_TIME",
+    "Outcome",
+    "RequestProcessor",
+]
 
 log = logging.getLogger(__name__)
 
 _TASK_CACHE_SIZE = 64
+#: Lower bound of the closed-form resolution's time per integration step [s] (see above).
+CLOSED_FORM_STEP_TIME = 1.0e-4
+#: Lower bound of the feedforward allocation's time per grid interval [s] (see above).
+CLOSED_FORM_INTERVAL_TIME = 5.0e-5
+#: Intervals of the ``udmp-nlp`` build that :meth:`RequestProcessor.warm` loads: the
+#: method's default, ``min(100, grid intervals)``, for every named task.
+_WARM_NLP_INTERVALS = 100
 
 
 @dataclass(frozen=True)
@@ -62,9 +98,17 @@ class Outcome:
     fields: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
-    def error(cls, exc: BaseException, fields: dict[str, Any] | None = None) -> Outcome:
+    def error(
+        cls, exc: BaseException, fields: dict[str, Any] | None = None, *, decoding: bool = True
+    ) -> Outcome:
+        """The error outcome of ``exc``, its message and field made public
+        (:func:`service.redact.public_error`; ``decoding``: raised while decoding)."""
         fields = fields or {}
-        return cls(False, wire.encode_error(exc, fields.get("id")), wire.wire_code(exc), fields)
+        body = wire.error_body(exc, fields.get("id"))
+        body["message"], body["field"] = public_error(
+            body["message"], body["field"], decoding=decoding
+        )
+        return cls(False, wire.dumps(body), wire.wire_code(exc), fields)
 
 
 class RequestProcessor:
@@ -92,6 +136,9 @@ class RequestProcessor:
         request's budget). They hold the GIL: two of them on two threads took twice as
         long each, halving throughput (``benchmarks/service.py``). NLP solves (IPOPT
         releases the GIL) are not serialised. For thread pools; off in worker processes.
+    capture_warnings
+        Also count Python-level ``RuntimeWarning``s (``warnings.catch_warnings``, which is
+        process-wide: only where one request runs at a time, i.e. in worker processes).
     """
 
     def __init__(
@@ -102,6 +149,7 @@ class RequestProcessor:
         max_intervals: int = 100_000,
         limits: wire.WireLimits = wire.DEFAULT_LIMITS,
         serialize_gil_bound: bool = False,
+        capture_warnings: bool = False,
     ) -> None:
         if not (math.isfinite(default_planning_time) and default_planning_time > 0.0):
             raise InvalidRequestError(
@@ -121,6 +169,7 @@ class RequestProcessor:
         self._tasks: OrderedDict[str, Any] = OrderedDict()  # canonical spec -> Task
         self.serialize_gil_bound = bool(serialize_gil_bound)
         self._gil_bound = threading.Lock()  # one closed-form plan at a time (see above)
+        self.capture_warnings = bool(capture_warnings)
 
     def settings(self) -> dict[str, Any]:
         """Constructor arguments (to build the same processor in a worker process)."""
@@ -131,7 +180,21 @@ class RequestProcessor:
             "max_intervals": self.max_intervals,
             "limits": self.limits,
             "serialize_gil_bound": self.serialize_gil_bound,
+            "capture_warnings": self.capture_warnings,
         }
+
+    def warm(self) -> None:
+        """Load now what the first requests would otherwise wait for.
+
+        Every served robot, its dynamics and its default ``udmp-nlp`` build (from the
+        on-disk solver cache, compiled there on the first start). Called at ``serve``
+        time for each worker.
+        """
+        from problems.trajectory import TrajectoryNLP
+
+        for name in self.robot_names():
+            self.dynamics(name)
+            TrajectoryNLP.build(self.robot(name), _WARM_NLP_INTERVALS)
 
     # ----------------------------------------------------------------- caches
     def _load(self, source: str) -> Any:
@@ -225,22 +288,34 @@ class RequestProcessor:
         """
         received = time.monotonic() if received is None else received
         fields: dict[str, Any] = {"id": None, "robot": None, "task": None, "method": None}
+        events: Counter[str] = Counter()
+        caught: list[warnings.WarningMessage] = []
         try:
-            if kind == "plan":
-                body = self._plan(payload, received, fields)
-            elif kind == "check":
-                body = self._check(payload, received, fields)
-            elif kind == "robots":
-                body = wire.dumps(self.robots_body())
-            elif kind == "tasks":
-                body = wire.dumps(self.tasks_body())
-            else:
-                raise UnknownNameError(f"unknown query {kind!r}", field="key")
+            catch = warnings.catch_warnings(record=True) if self.capture_warnings else None
+            with (
+                np.errstate(divide="call", over="call", invalid="call", call=_counter(events)),
+                catch if catch is not None else contextlib.nullcontext([]) as caught,
+            ):
+                if catch is not None:
+                    warnings.simplefilter("always", RuntimeWarning)
+                body = self._answer(kind, payload, received, fields)
         except Exception as exc:
             if wire.wire_code(exc) == "internal":
                 log.exception("internal error on %s request id=%s", kind, fields["id"])
-            return Outcome.error(exc, fields)
-        return Outcome(True, body, "ok", fields)
+            decoding = fields["robot"] is None  # set right after a request is decoded
+            return Outcome.error(exc, _count_warnings(fields, events, caught), decoding=decoding)
+        return Outcome(True, body, "ok", _count_warnings(fields, events, caught))
+
+    def _answer(self, kind: str, payload: bytes, received: float, fields: dict[str, Any]) -> bytes:
+        if kind == "plan":
+            return self._plan(payload, received, fields)
+        if kind == "check":
+            return self._check(payload, received, fields)
+        if kind == "robots":
+            return wire.dumps(self.robots_body())
+        if kind == "tasks":
+            return wire.dumps(self.tasks_body())
+        raise UnknownNameError(f"unknown query {kind!r}")
 
     def _plan(self, payload: bytes, received: float, fields: dict[str, Any]) -> bytes:
         req = wire.decode_plan_request(payload, limits=self.limits)
@@ -251,36 +326,44 @@ class RequestProcessor:
         duration, dt = float(task.duration), float(task.dt)
         if not duration <= self.max_task_duration:
             raise InvalidRequestError(
-                f"task duration {duration:g} s exceeds this service's limit of "
-                f"{self.max_task_duration:g} s",
+                f"task duration {fmt(duration)} s exceeds this service's limit of "
+                f"{fmt(self.max_task_duration)} s",
                 field="task",
             )
         if not duration / dt <= self.max_intervals:
             raise InvalidRequestError(
-                f"task grid of {duration / dt:.0f} intervals (duration {duration:g} s, dt "
-                f"{dt:g} s) exceeds this service's limit of {self.max_intervals}",
+                f"task grid of {fmt(duration / dt)} intervals (duration {fmt(duration)} s, dt "
+                f"{fmt(dt)} s) exceeds this service's limit of {self.max_intervals}",
                 field="task",
             )
+        method = planner.get_method(req.method)
+        opts = method.options(req.options)
+        # allocation time kept back from the resolution's deadline (see the module notes)
+        reserve = duration / dt * CLOSED_FORM_INTERVAL_TIME
+        if isinstance(opts, ClosedFormOptions):
+            self._refuse_unaffordable(duration, dt, opts.substeps, budget, received)
+        else:
+            reserve = 0.0
         dynamics = self.dynamics(req.robot)
-        serialize = self.serialize_gil_bound and planner.get_method(req.method).holds_gil
+        serialize = self.serialize_gil_bound and method.holds_gil
         wait = budget - (time.monotonic() - received)
         if serialize and not (wait > 0.0 and self._gil_bound.acquire(timeout=wait)):
             raise PlanningTimeout(
-                f"allowed_planning_time = {budget:g} s ran out waiting for a closed-form "
+                f"allowed_planning_time = {fmt(budget)} s ran out waiting for a closed-form "
                 f"planner ({time.monotonic() - received:.3f} s after receipt)",
                 field="allowed_planning_time",
             )
         try:
             started = time.monotonic()
             remaining = budget - (started - received)
-            if remaining <= 0.0:
+            if remaining - reserve <= 0.0:
                 raise PlanningTimeout(
-                    f"allowed_planning_time = {budget:g} s ran out before planning started "
+                    f"allowed_planning_time = {fmt(budget)} s ran out before planning started "
                     f"({started - received:.3f} s after receipt)",
                     field="allowed_planning_time",
                 )
             plan = planner.plan_request(
-                req, robot=robot, dynamics=dynamics, task=task, time_budget=remaining
+                req, robot=robot, dynamics=dynamics, task=task, time_budget=remaining - reserve
             )
         finally:
             if serialize:
@@ -289,12 +372,37 @@ class RequestProcessor:
         if done - received > budget:
             raise PlanningTimeout(
                 f"planning took {done - received:.3f} s from receipt, over "
-                f"allowed_planning_time = {budget:g} s",
+                f"allowed_planning_time = {fmt(budget)} s",
                 field="allowed_planning_time",
             )
         timing = {"queue": started - received, "plan": done - started}
         timing["total"] = time.monotonic() - received
         return wire.encode_plan_reply(plan, request_id=req.id, timing=timing)
+
+    @staticmethod
+    def _refuse_unaffordable(
+        duration: float, dt: float, substeps: int, budget: float, received: float
+    ) -> None:
+        """Refuse a closed-form request whose grid cannot be integrated in the time left.
+
+        Raises
+        ------
+        PlanningTimeout
+            The cost model's lower bound (see the module notes) exceeds the time left.
+        """
+        intervals = duration / dt
+        steps = intervals * substeps + 1
+        least = steps * CLOSED_FORM_STEP_TIME + intervals * CLOSED_FORM_INTERVAL_TIME
+        left = budget - (time.monotonic() - received)
+        if least > left:
+            raise PlanningTimeout(
+                f"refused: this closed-form plan takes at least {fmt(least)} s "
+                f"({fmt(steps)} integration steps: task duration {fmt(duration)} s / dt "
+                f"{fmt(dt)} s x {substeps} substeps), more than the {fmt(max(left, 0.0))} s "
+                f"left of allowed_planning_time = {fmt(budget)} s; raise "
+                "allowed_planning_time or the task's dt",
+                field="allowed_planning_time",
+            )
 
     def _check(self, payload: bytes, received: float, fields: dict[str, Any]) -> bytes:
         from service.check import check_reference
@@ -359,23 +467,26 @@ class RequestProcessor:
         }
 
 
-# Worker-process side of the process pool. Each spawned worker builds its own processor
-# (its caches) once, in the pool initializer; nothing of it is shared between processes.
-_worker_processor: RequestProcessor | None = None
+def _counter(events: Counter[str]) -> Any:
+    """A numpy error callback counting each floating-point event by kind."""
+
+    def count(kind: str, _flag: int) -> None:
+        events[kind] += 1
+
+    return count
 
 
-def init_worker(settings: dict[str, Any]) -> None:
-    global _worker_processor
-    _worker_processor = RequestProcessor(**settings)
-
-
-def warm_worker() -> int:
-    import os
-
-    return os.getpid()
-
-
-def process_in_worker(kind: str, payload: bytes, received: float) -> Outcome:
-    if _worker_processor is None:  # pragma: no cover - the initializer always runs first
-        return Outcome.error(ServiceError("worker process not initialised"))
-    return _worker_processor.process(kind, payload, received)
+def _count_warnings(
+    fields: dict[str, Any], events: Counter[str], caught: list[warnings.WarningMessage] | None
+) -> dict[str, Any]:
+    """``fields`` with ``numerical_warnings`` (floating-point events + RuntimeWarnings);
+    other warnings caught are logged once each, as text."""
+    n = sum(events.values())
+    for w in caught or ():
+        if issubclass(w.category, RuntimeWarning):
+            n += 1
+        else:
+            log.warning("%s: %s", w.category.__name__, w.message)
+    if n:
+        fields["numerical_warnings"] = n
+    return fields

@@ -19,21 +19,23 @@ work to a pool; the ``Query`` is answered from there and then finalised (``with
 query:``), otherwise Zenoh would keep the client waiting until its timeout. With all
 ``workers + queue_size`` slots taken the reply is an immediate ``busy`` error.
 
-Two pools (``executor=``):
+Two pools (``executor=``, :class:`~service.workers.WorkerPool`):
 
-``"thread"`` (default)
-    A :class:`~concurrent.futures.ThreadPoolExecutor`. IPOPT (``udmp-nlp``) releases the
-    GIL while it solves, so the service does not serialise NLP solves (measured: two
-    concurrent NLP solves on threads still take about twice one, serialised below IPOPT;
-    use ``"process"`` for NLP throughput); the closed-form methods are
-    numpy/CasADi calls on small arrays that hold the GIL: two of them on two threads
-    halved the throughput (``benchmarks/service.py``), so they are planned one at a time
-    (a lock; the wait counts against the budget) while other work proceeds.
-``"process"``
-    A :class:`~concurrent.futures.ProcessPoolExecutor` (spawned processes, each with its
-    own caches): true parallelism for every method, at ~1-2 s of start-up per worker and
-    a copy of the request/reply bytes between processes. The ``Query`` stays in the
-    server process.
+``"process"`` (default)
+    Warm worker processes (spawned, each with its own caches; robots, dynamics and the
+    default NLP builds are loaded when the service starts, so the first request does not
+    pay for them): every method runs in parallel, at the cost of a copy of the
+    request/reply bytes between processes. A worker that dies fails only the request it
+    was planning, and is restarted. The ``Query`` stays in the server process.
+``"thread"``
+    Threads of the server process. Nothing runs in parallel that matters: IPOPT
+    (``udmp-nlp``) serialises its MUMPS calls process-wide (about 90 % of a solve; two
+    solves on two threads took 4.5 s against 1.85 s for one) and the closed-form methods
+    hold the GIL (two on two threads halved the throughput), so they are planned one at a
+    time (a lock; the wait counts against the budget). Cheaper in memory.
+
+Shutdown (SIGTERM, :meth:`PlannerServer.close`): queued requests are answered ``busy``;
+running ones get ``shutdown_grace`` seconds, then are stopped and answered ``busy``.
 
 Time budget
 -----------
@@ -44,28 +46,23 @@ Time budget
 from __future__ import annotations
 
 import logging
-import multiprocessing
+import math
 import threading
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
+from concurrent.futures import Future
 from typing import Any
 
 import zenoh
 
+from models.declared import fmt
 from models.errors import InvalidRequestError, UnknownNameError
 from planner.methods import method_names
 from service import wire
 from service.errors import ServiceBusyError, ServiceError
-from service.processor import (
-    Outcome,
-    RequestProcessor,
-    init_worker,
-    process_in_worker,
-    warm_worker,
-)
+from service.processor import Outcome, RequestProcessor
+from service.workers import EXECUTORS, WorkerPool
 from service.zconfig import ConfigLike, server_config
 
 __all__ = ["DEFAULT_PREFIX", "Outcome", "PlannerServer", "RequestProcessor"]
@@ -73,8 +70,9 @@ __all__ = ["DEFAULT_PREFIX", "Outcome", "PlannerServer", "RequestProcessor"]
 log = logging.getLogger(__name__)
 
 DEFAULT_PREFIX = "uvms/planner"
-EXECUTORS = ("thread", "process")
 _JSON = zenoh.Encoding.APPLICATION_JSON
+#: Bytes a message may exceed the body limit by and still reach the size check [bytes].
+_MESSAGE_MARGIN = 1 << 20
 _QUEUED_KINDS = ("plan", "check")
 _INFO_KINDS = ("robots", "tasks", "status")
 
@@ -111,7 +109,11 @@ class PlannerServer:
     queue_size
         Requests that may wait for a worker; beyond that replies are ``busy``.
     executor
-        ``"thread"`` or ``"process"`` (see the module notes).
+        ``"process"`` (default) or ``"thread"`` (see the module notes).
+    warm
+        Load robots, dynamics and default NLP builds into every worker at :meth:`start`.
+    shutdown_grace
+        Seconds [s] :meth:`close` lets running requests finish before it stops them.
     robots, default_planning_time, max_task_duration, max_intervals, limits
         See :class:`RequestProcessor`.
     """
@@ -125,7 +127,9 @@ class PlannerServer:
         prefix: str = DEFAULT_PREFIX,
         workers: int = 2,
         queue_size: int = 8,
-        executor: str = "thread",
+        executor: str = "process",
+        warm: bool = True,
+        shutdown_grace: float = 2.0,
         robots: Sequence[str] | None = None,
         default_planning_time: float = 60.0,
         max_task_duration: float = 3600.0,
@@ -150,6 +154,10 @@ class PlannerServer:
             raise InvalidRequestError(
                 f"queue_size = {queue_size}: must be >= 0", field="queue_size"
             )
+        if not (math.isfinite(shutdown_grace) and shutdown_grace >= 0.0):
+            raise InvalidRequestError(
+                f"shutdown_grace = {shutdown_grace}: must be >= 0 s", field="shutdown_grace"
+            )
         if executor not in EXECUTORS:
             raise UnknownNameError(
                 f"executor {executor!r}: valid: {list(EXECUTORS)}", field="executor"
@@ -158,6 +166,8 @@ class PlannerServer:
         self.workers = int(workers)
         self.queue_size = int(queue_size)
         self.executor = executor
+        self.warm = bool(warm)
+        self.shutdown_grace = float(shutdown_grace)
         self.processor = RequestProcessor(
             robots,
             default_planning_time=default_planning_time,
@@ -167,33 +177,23 @@ class PlannerServer:
             serialize_gil_bound=(executor == "thread"),
         )
         self.limits = limits
-        self._zconfig = server_config(config, connect=connect, listen=listen)
+        self._zconfig = server_config(
+            config,
+            connect=connect,
+            listen=listen,
+            max_message_size=limits.max_payload_bytes + _MESSAGE_MARGIN,
+        )
         self._slots = threading.BoundedSemaphore(self.workers + self.queue_size)
         self._state_lock = threading.Lock()
         self._in_flight = 0  # accepted, not yet answered
-        self._running = 0  # thread pool: being processed
         self._counts: Counter[str] = Counter()
         self._closing = threading.Event()
         self._started_at: float | None = None
-        self._pool: ThreadPoolExecutor | ProcessPoolExecutor | None = None
+        self._pool: WorkerPool | None = None
         self._session: zenoh.Session | None = None
         self._declared: list[Any] = []
 
     # ----------------------------------------------------------------- lifecycle
-    def _make_pool(self) -> ThreadPoolExecutor | ProcessPoolExecutor:
-        if self.executor == "thread":
-            return ThreadPoolExecutor(self.workers, thread_name_prefix="uvms-planner")
-        pool = ProcessPoolExecutor(
-            self.workers,
-            mp_context=multiprocessing.get_context("spawn"),  # never fork a Zenoh process
-            initializer=init_worker,
-            initargs=({**self.processor.settings(), "serialize_gil_bound": False},),
-        )
-        warm = [pool.submit(warm_worker) for _ in range(self.workers)]
-        for f in warm:  # start every worker now, not on the first requests
-            f.result(timeout=120.0)
-        return pool
-
     def start(self) -> PlannerServer:
         """Open the session, declare the queryables and the liveliness token.
 
@@ -207,11 +207,13 @@ class PlannerServer:
         if self._session is not None:
             return self
         self.processor.robot_names()  # load the configured robots now: fail early
-        self._pool = self._make_pool()
+        pool = WorkerPool(self.executor, self.workers, self.processor, warm=self.warm)
+        pool.start()
+        self._pool = pool
         try:
             session = zenoh.open(self._zconfig)
         except zenoh.ZError as exc:
-            self._pool.shutdown(wait=False, cancel_futures=True)
+            pool.close(0.0)
             self._pool = None
             raise ServiceError(f"cannot open the Zenoh session: {exc}") from None
         self._session = session
@@ -239,9 +241,10 @@ class PlannerServer:
         return self
 
     def close(self) -> None:
-        """Stop taking requests, let running ones finish, close the session.
+        """Stop taking requests, close the pool and the session.
 
-        Requests still waiting in the queue are answered ``busy`` ("shutting down").
+        Requests still waiting in the queue are answered ``busy`` ("shutting down"), so
+        are running ones still unfinished after ``shutdown_grace`` seconds.
         """
         if self._session is None:
             return
@@ -253,7 +256,7 @@ class PlannerServer:
                 pass
         self._declared.clear()
         if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool.close(self.shutdown_grace)
             self._pool = None
         session, self._session = self._session, None
         session.close()
@@ -274,9 +277,9 @@ class PlannerServer:
     def status(self) -> dict[str, Any]:
         """The ``status-reply/1`` body: version, uptime [s], queue and request counts."""
         with self._state_lock:
-            in_flight, running, counts = self._in_flight, self._running, dict(self._counts)
-        if self.executor == "process":  # not observable across processes: an estimate
-            running = min(in_flight, self.workers)
+            in_flight, counts = self._in_flight, dict(self._counts)
+        pool = self._pool
+        running = pool.running if pool is not None else 0
         uptime = 0.0 if self._started_at is None else time.monotonic() - self._started_at
         return {
             "schema": wire.STATUS_REPLY,
@@ -318,8 +321,8 @@ class PlannerServer:
         size = 0 if zbytes is None else len(zbytes)
         if size > self.limits.max_payload_bytes:
             exc = InvalidRequestError(
-                f"payload of {size} bytes exceeds the limit of "
-                f"{self.limits.max_payload_bytes} bytes"
+                f"payload of {fmt(size / 2**20)} MiB exceeds the limit of "
+                f"{fmt(self.limits.max_payload_bytes / 2**20)} MiB"
             )
             self._finish(kind, query, Outcome.error(exc), received)
             return
@@ -353,25 +356,11 @@ class PlannerServer:
         pool = self._pool
         if pool is None:
             raise RuntimeError("pool closed")
-        if self.executor == "thread":
-            return pool.submit(self._run_in_thread, kind, payload, received)
-        try:
-            return pool.submit(process_in_worker, kind, payload, received)
-        except BrokenProcessPool:  # a worker died (e.g. a native crash): start afresh
-            log.error("process pool broken; restarting %d workers", self.workers)
-            self._pool = self._make_pool()
-            return self._pool.submit(process_in_worker, kind, payload, received)
+        return pool.submit(kind, payload, received)
 
-    def _run_in_thread(self, kind: str, payload: bytes, received: float) -> Outcome:
-        with self._state_lock:
-            self._running += 1
-        try:
-            if self._closing.is_set():
-                return Outcome.error(ServiceBusyError("service busy: shutting down; retry later"))
-            return self.processor.process(kind, payload, received)
-        finally:
-            with self._state_lock:
-                self._running -= 1
+    def worker_pids(self) -> list[int]:
+        """Process ids of the live worker processes (empty with ``executor="thread"``)."""
+        return self._pool.pids() if self._pool is not None else []
 
     def _done(self, kind: str, query: zenoh.Query, received: float, future: Future | None) -> None:
         try:
@@ -400,9 +389,10 @@ class PlannerServer:
         elapsed = time.monotonic() - received
         f = outcome.fields
         level = logging.DEBUG if kind in _INFO_KINDS and outcome.ok else logging.INFO
+        warned = f.get("numerical_warnings")
         log.log(
             level,
-            "%s id=%s robot=%s task=%s method=%s status=%s time=%.3fs",
+            "%s id=%s robot=%s task=%s method=%s status=%s time=%.3fs%s",
             kind,
             f.get("id"),
             f.get("robot"),
@@ -410,6 +400,7 @@ class PlannerServer:
             f.get("method"),
             outcome.code,
             elapsed,
+            f" numerical_warnings={warned}" if warned else "",
         )
 
     @staticmethod

@@ -6,6 +6,19 @@ JSON5 string, a dict or a ``zenoh.Config``) is the starting point: TLS, user/pas
 authentication (``transport/auth/usrpwd``) and access control are set there. Only
 values it leaves unset are filled in, and explicit ``connect``/``listen`` arguments
 override it.
+
+Message size
+------------
+The service's session receives no message larger than ``max_message_size`` (Zenoh's
+``transport/link/rx/max_message_size``, :data:`MESSAGE_SIZE_KEY`; Zenoh's default is
+1 GiB). A larger message arrives in fragments that Zenoh stops collecting past the cap:
+it is dropped before it is buffered, never reaches the service, and its sender gets no
+reply (measured: a 50 MB body raised the server's RSS by 37 MB without the cap and by
+under 4 MB with it; the link and the sender's later requests were unaffected). The
+service sets it to its body limit + 1 MiB (so a body a little over the limit still gets
+an ``invalid_request`` reply) unless the configuration sets it. As an embedded router
+the cap also applies to traffic between other sessions routed through it; joined to a
+zenohd router, that router's own configuration decides what it buffers.
 """
 
 from __future__ import annotations
@@ -20,10 +33,20 @@ import zenoh
 
 from models.errors import InvalidRequestError
 
-__all__ = ["DEFAULT_ENDPOINT", "client_config", "load_config", "server_config"]
+__all__ = [
+    "DEFAULT_ENDPOINT",
+    "MESSAGE_SIZE_KEY",
+    "client_config",
+    "load_config",
+    "server_config",
+]
 
 #: Where the embedded router listens, and where clients connect, by default.
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+
+#: Zenoh's configuration key for the largest message a session receives [bytes].
+MESSAGE_SIZE_KEY = "transport/link/rx/max_message_size"
+_ZENOH_DEFAULT_MESSAGE_SIZE = 1 << 30
 
 ConfigLike = zenoh.Config | Mapping[str, Any] | str | os.PathLike | None
 
@@ -85,6 +108,7 @@ def server_config(
     *,
     connect: str | Sequence[str] | None = None,
     listen: str | Sequence[str] | None = None,
+    max_message_size: int | None = None,
 ) -> zenoh.Config:
     """The service's session configuration.
 
@@ -101,6 +125,9 @@ def server_config(
         Endpoints of an existing router (zenohd) to join, e.g. ``"tcp/10.0.0.2:7447"``.
     listen
         Endpoints to listen on.
+    max_message_size
+        Largest message received [bytes] (see the module notes), unless the
+        configuration sets :data:`MESSAGE_SIZE_KEY`; None leaves Zenoh's default.
     """
     cfg = load_config(config)
     connect_eps, listen_eps = _endpoints(connect), _endpoints(listen)
@@ -121,6 +148,8 @@ def server_config(
     if _listen_unset(cfg) and mode in ("router", "peer"):
         _set(cfg, "listen/endpoints", [DEFAULT_ENDPOINT if mode == "router" else "tcp/127.0.0.1:0"])
     _scouting_off_unless_set(cfg)
+    if max_message_size is not None and _get(cfg, MESSAGE_SIZE_KEY) == _ZENOH_DEFAULT_MESSAGE_SIZE:
+        _set(cfg, MESSAGE_SIZE_KEY, int(max_message_size))
     return cfg
 
 

@@ -16,6 +16,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from argparse import ArgumentParser
@@ -744,34 +745,46 @@ def test_uvms_plan_request_writes_a_plan_file(service, tmp_path, local_plan):
     assert_same_plan(planner.Plan.load(out), local_plan)
 
 
-def test_serve_process_closes_cleanly_on_sigterm():
+@contextlib.contextmanager
+def served(prefix: str, *args: str) -> Iterator[tuple[subprocess.Popen, str, Path]]:
+    """``uvms-plan serve`` in a subprocess on a free loopback port, once it is ready.
+
+    Yields (process, endpoint, log file); the process is killed if still running after.
+    """
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-c",
-            "import sys, service; sys.exit(service.serve_main(sys.argv[1:]))",
-            "--listen",
-            endpoint,
-            "--prefix",
-            "sig/planner",
-            "--log-level",
-            "WARNING",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
-    try:
-        line = proc.stdout.readline()  # "ready" once the queryables are declared
-        assert "ready" in line, (line, proc.stderr.read() if proc.poll() is not None else "")
+    with tempfile.TemporaryDirectory() as tmp:
+        log_path = Path(tmp) / "serve.log"
+        with open(log_path, "w") as log_file:
+            proc = subprocess.Popen(
+                [
+                    sys.executable,
+                    "-c",
+                    "import sys, service; sys.exit(service.serve_main(sys.argv[1:]))",
+                    "--listen",
+                    endpoint,
+                    "--prefix",
+                    prefix,
+                    *args,
+                ],
+                stdout=subprocess.PIPE,
+                stderr=log_file,
+                text=True,
+                env=env,
+            )
+        try:
+            line = proc.stdout.readline()  # "ready" once the queryables are declared
+            assert "ready" in line, (line, log_path.read_text())
+            yield proc, endpoint, log_path
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+
+
+def test_serve_process_closes_cleanly_on_sigterm():
+    with served("sig/planner", "--log-level", "WARNING") as (proc, endpoint, _):
         with PlannerClient(endpoint, prefix="sig/planner", timeout=10.0) as c:
             assert c.status()["prefix"] == "sig/planner"
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=10.0) == 0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()

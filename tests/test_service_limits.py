@@ -1,0 +1,203 @@
+"""What a request cannot do to the service: stall it, leak internals, flood its memory.
+
+Regressions of issue 16: a closed-form grid too large for its budget (items 1), error
+replies that named internal arguments or printed numpy reprs and 300-digit numbers, raw
+numerical warnings in the server log (5), 50 MB bodies received whole (12).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+import warnings
+
+import numpy as np
+import pytest
+import zenoh
+from test_service import ROBOT, TASK, _req, running_server, served
+
+from service import PlannerClient, RequestProcessor
+from service.processor import CLOSED_FORM_STEP_TIME
+from service.redact import REQUEST_FIELDS, public_message
+from service.zconfig import MESSAGE_SIZE_KEY, server_config
+
+#: The request of the issue: within every documented limit, 400,001 integration steps.
+ISSUE_REQUEST = _req(task={"name": TASK, "params": {"dt": 1e-4}}, allowed_planning_time=5)
+
+
+@pytest.fixture(scope="module")
+def processor():
+    return RequestProcessor()
+
+
+# --------------------------------------------------------------------------- item 1
+
+
+def test_a_grid_too_large_for_its_budget_is_refused_at_once_and_the_next_is_served():
+    with running_server(workers=1, prefix="cost/planner") as (_, endpoint):
+        with PlannerClient(endpoint, prefix="cost/planner", timeout=30.0) as c:
+            session = c._session
+            t0 = time.monotonic()
+            heavy = session.get("cost/planner/plan", payload=ISSUE_REQUEST, timeout=30.0)
+            plan = c.plan(ROBOT, TASK, "pseudoinverse", allowed_planning_time=30.0)
+            (reply,) = list(heavy)
+            elapsed = time.monotonic() - t0
+    err = json.loads(reply.err.payload.to_bytes())
+    assert err["code"] == "timed_out" and err["field"] == "allowed_planning_time"
+    assert err["message"].startswith("refused") and "4e+05 integration steps" in err["message"]
+    assert plan.t.size == 201  # served right after, on the only worker
+    assert elapsed < 5.0 + 0.5
+
+
+@pytest.mark.parametrize("dt, budget", [(1e-3, 1.0), (1e-4, 5.0), (2e-3, 1.5)])
+def test_the_refusal_comes_before_any_planning(processor, dt, budget):
+    t0 = time.monotonic()
+    outcome = processor.process(
+        "plan", _req(task={"name": TASK, "params": {"dt": dt}}, allowed_planning_time=budget)
+    )
+    assert outcome.code == "timed_out" and b"refused" in outcome.body
+    # steps = duration / dt x 4 substeps: even at the cost model's lower bound too long
+    assert 10.0 / dt * 4 * CLOSED_FORM_STEP_TIME > budget
+    assert time.monotonic() - t0 < 0.5
+
+
+@pytest.mark.parametrize(
+    "method, dt, budget", [("pseudoinverse", 0.01, 0.8), ("udmp-closed-form", 0.005, 1.5)]
+)
+def test_an_accepted_closed_form_request_is_answered_within_its_budget(
+    processor, method, dt, budget
+):
+    """Under the cost model's bound, so accepted; the resolution (~3x slower) is stopped."""
+    body = _req(task={"name": TASK, "params": {"dt": dt}}, method=method)
+    processor.process("plan", _req(method=method))  # caches: robot, dynamics, task
+    t0 = time.monotonic()
+    outcome = processor.process("plan", _with_budget(body, budget))
+    elapsed = time.monotonic() - t0
+    assert outcome.code == "timed_out" and b"refused" not in outcome.body
+    assert elapsed < budget + 0.5
+
+
+def _with_budget(body: bytes, budget: float) -> bytes:
+    obj = json.loads(body)
+    obj["allowed_planning_time"] = budget
+    return json.dumps(obj).encode()
+
+
+def test_ordinary_requests_are_not_refused(processor):
+    for task in ({"name": TASK}, {"name": "circle"}, {"name": TASK, "params": {"dt": 0.01}}):
+        outcome = processor.process("plan", _req(task=task, allowed_planning_time=10.0))
+        assert outcome.ok, outcome.body[:300]
+
+
+# --------------------------------------------------------------------------- item 5
+
+#: Requests whose errors came from below the declared models (issue 16, item 5).
+DEEP_ERRORS = {
+    "limits +-1e308 (allocation weights)": _req(
+        method="udmp-closed-form", actuator_limits={"T2": [-1e308, 1e308]}
+    ),
+    "waypoints +-1e308 (spline coeffs)": _req(
+        task={"waypoints": {"t": [0, 5, 10], "p": [[0, 0, 0], [-1e308, 0, 0], [1e308, 0, 0]]}}
+    ),
+    "dt 1e-300 (300-digit grid size)": _req(task={"name": TASK, "params": {"dt": 1e-300}}),
+    "weights T2 +-1e308": _req(options={"T2": [-1e308, 1e308]}),
+}
+
+
+def assert_public(err: dict) -> None:
+    """A request path or no field; no numpy repr; no number with more than 4 digits."""
+    field, message = err["field"], err["message"]
+    assert field is None or re.match(r"[^.\[]+", field).group(0) in REQUEST_FIELDS, err
+    assert "array(" not in message and "np." not in message and "dtype" not in message, err
+    assert not re.search(r"\d\.\d{4,}", message), err  # 1.06249842 -> 1.062
+    assert not re.search(r"\d{7,}", message), err  # 300 digits -> 1e+301
+    assert len(message) <= 1000
+
+
+@pytest.mark.parametrize("case", sorted(DEEP_ERRORS))
+def test_error_replies_name_request_paths_and_short_numbers(processor, case):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        outcome = processor.process("plan", DEEP_ERRORS[case])
+    assert not outcome.ok
+    assert_public(json.loads(outcome.body))
+    assert [w for w in caught if issubclass(w.category, RuntimeWarning)] == []
+
+
+def test_numerical_warnings_are_counted_not_printed(processor):
+    body = DEEP_ERRORS["limits +-1e308 (allocation weights)"]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        outcome = processor.process("plan", body)
+    assert [str(w.message) for w in caught] == []
+    assert outcome.fields["numerical_warnings"] >= 1  # overflow in limits[:, 1] - limits[:, 0]
+    # in a worker process (one request at a time) Python-level RuntimeWarnings count too
+    capturing = RequestProcessor(capture_warnings=True)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        outcome = capturing.process("plan", body)
+        warnings.warn("outside a request", RuntimeWarning, stacklevel=1)
+    assert [str(w.message) for w in caught] == ["outside a request"]  # filters restored
+    assert outcome.fields["numerical_warnings"] >= 1
+
+
+def test_public_message_shortens_numpy_reprs_and_long_numbers():
+    weights = np.array([1.06249842, np.inf, 1.00000416, 1.0, 1.0, 1.0, 1.24999369, 5.0])
+    text = public_message(f"weights must be positive, got {weights!r} and {np.float64(1 / 3)!r}")
+    assert (
+        text
+        == "weights must be positive, got [1.062, inf, 1, 1., 1., 1., ...] (8 values) and 0.3333"
+    )
+    grid = f"grid of {10.0 / 1e-300:.0f} intervals"  # the 302-character message of the issue
+    assert public_message(grid) == "grid of 1e+301 intervals"
+    kept = "task.waypoints.t[12] = 3.5 in plan-request/1 (T2: 1e+04, 123456 steps, id 425d8e4)"
+    assert public_message(kept) == kept
+    assert public_message("x" * 5000).endswith("...") and len(public_message("x" * 5000)) == 1000
+
+
+# --------------------------------------------------------------------------- item 12
+
+
+def test_the_service_caps_the_messages_it_receives():
+    cfg = server_config(max_message_size=5 << 20)
+    assert json.loads(cfg.get_json(MESSAGE_SIZE_KEY)) == 5 << 20
+    mine = server_config(
+        {"transport": {"link": {"rx": {"max_message_size": 1 << 24}}}}, max_message_size=5 << 20
+    )
+    assert json.loads(mine.get_json(MESSAGE_SIZE_KEY)) == 1 << 24  # the user's value stays
+    assert json.loads(server_config().get_json(MESSAGE_SIZE_KEY)) == 1 << 30  # Zenoh's default
+
+
+def _rss_peak_mb(pid: int) -> float:
+    status = open(f"/proc/{pid}/status").read()
+    return int(re.search(r"VmHWM:\s+(\d+)", status).group(1)) / 1024
+
+
+def test_a_50_mb_body_is_dropped_before_it_is_buffered():
+    with served("cap/planner", "--workers", "1") as (proc, endpoint, _log):
+        cfg = zenoh.Config.from_json5(
+            json.dumps(
+                {
+                    "mode": "client",
+                    "connect": {"endpoints": [endpoint]},
+                    "scouting": {"multicast": {"enabled": False}},
+                }
+            )
+        )
+        with zenoh.open(cfg) as session:
+            before = _rss_peak_mb(proc.pid)
+            replies = list(
+                session.get(
+                    "cap/planner/plan",
+                    payload=b"x" * 50_000_000,
+                    timeout=3.0,
+                    congestion_control=zenoh.CongestionControl.BLOCK,
+                )
+            )
+            after = _rss_peak_mb(proc.pid)
+            # no reply from the service: only Zenoh's own timeout marker
+            assert [(r.ok, r.err.payload.to_bytes()) for r in replies] == [(None, b"Timeout")]
+            ok = list(session.get("cap/planner/plan", payload=_req(), timeout=30.0))
+        assert ok and ok[0].ok is not None  # the link and the service are fine
+    assert after - before < 20.0, (before, after)
