@@ -177,6 +177,11 @@ def add_request_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentP
         "--config", metavar="FILE", help="Zenoh JSON5 client config (credentials, TLS)"
     )
     parser.add_argument("--prefix", default=DEFAULT_PREFIX)
+    parser.add_argument(
+        "--service-id",
+        metavar="ZID",
+        help="believe only this service (the <zid> of its <prefix>/alive/<zid> token)",
+    )
     parser.add_argument("--robot", default="paper-uvms")
     add_task_arguments(parser)
     parser.add_argument("--method", default="udmp-closed-form", choices=list(method_names()))
@@ -202,7 +207,11 @@ def run_request(args: argparse.Namespace) -> int:
         return 2
     try:
         with PlannerClient(
-            args.connect, prefix=args.prefix, timeout=args.timeout, config=args.config
+            args.connect,
+            prefix=args.prefix,
+            timeout=args.timeout,
+            config=args.config,
+            service_id=args.service_id,
         ) as client:
             plan = client.plan(
                 args.robot,

@@ -13,8 +13,9 @@ The service's session receives no message larger than ``max_message_size`` (Zeno
 ``transport/link/rx/max_message_size``, :data:`MESSAGE_SIZE_KEY`; Zenoh's default is
 1 GiB). A larger message arrives in fragments that Zenoh stops collecting past the cap:
 it is dropped before it is buffered, never reaches the service, and its sender gets no
-reply (measured: a 50 MB body raised the server's RSS by 37 MB without the cap and by
-under 4 MB with it; the link and the sender's later requests were unaffected). The
+reply (measured on ``uvms-plan serve``: a 50 MB body raised the server's peak RSS by
+48 MB without the cap and by 6 MB with it; the link and the sender's later requests were
+unaffected). The
 service sets it to its body limit + 1 MiB (so a body a little over the limit still gets
 an ``invalid_request`` reply) unless the configuration sets it. As an embedded router
 the cap also applies to traffic between other sessions routed through it; joined to a

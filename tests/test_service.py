@@ -41,6 +41,8 @@ from service.cli import add_request_arguments, run_request
 from service.errors import NoReplyError, ServiceBusyError, ServiceError, ServiceUnreachableError
 
 ROBOT, TASK = "paper-uvms", "square"
+#: A pool that starts in milliseconds, for tests of the transport (auth, ACL, TLS).
+LIGHT = {"executor": "thread", "warm": False}
 ARRAYS = ("t", "q", "w", "w_dot", "F", "ee", "ee_ref", "ee_raw")
 
 
@@ -489,7 +491,7 @@ def test_user_password_auth(tmp_path):
             }
         }
     }
-    with running_server(config=config, prefix="secure/planner") as (_, endpoint):
+    with running_server(config=config, prefix="secure/planner", **LIGHT) as (_, endpoint):
         with pytest.raises(ServiceUnreachableError):  # no credentials: session refused
             PlannerClient(endpoint, prefix="secure/planner", timeout=5.0)
         wrong = {"transport": {"auth": {"usrpwd": {"user": "mission", "password": "guess"}}}}
@@ -540,7 +542,7 @@ def test_access_control_limits_who_may_plan(tmp_path):
     def creds(user: str, password: str) -> dict:
         return {"transport": {"auth": {"usrpwd": {"user": user, "password": password}}}}
 
-    with running_server(config=config, prefix="acl/planner") as (_, endpoint):
+    with running_server(config=config, prefix="acl/planner", **LIGHT) as (_, endpoint):
         with PlannerClient(
             endpoint, prefix="acl/planner", timeout=1.0, config=creds("viewer", "v1ew")
         ) as viewer:
@@ -683,7 +685,7 @@ def test_tls_only_clients_trusting_the_ca_get_a_plan(tmp_path):
                 }
             )
         )
-        server = PlannerServer(config=server_file, prefix=prefix)
+        server = PlannerServer(config=server_file, prefix=prefix, **LIGHT)
         try:
             server.start()
         except ServiceError:  # port taken between the probe and the bind: retry

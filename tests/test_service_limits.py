@@ -1,6 +1,6 @@
 """What a request cannot do to the service: stall it, leak internals, flood its memory.
 
-Regressions of issue 16: a closed-form grid too large for its budget (items 1), error
+Regressions of issue 16: a closed-form grid too large for its budget (item 1), error
 replies that named internal arguments or printed numpy reprs and 300-digit numbers, raw
 numerical warnings in the server log (5), 50 MB bodies received whole (12).
 """
@@ -174,8 +174,8 @@ def _rss_peak_mb(pid: int) -> float:
     return int(re.search(r"VmHWM:\s+(\d+)", status).group(1)) / 1024
 
 
-def test_a_50_mb_body_is_dropped_before_it_is_buffered():
-    with served("cap/planner", "--workers", "1") as (proc, endpoint, _log):
+def test_a_50_mb_body_is_dropped_before_it_is_buffered_and_warnings_stay_out_of_the_log():
+    with served("cap/planner", "--workers", "1") as (proc, endpoint, log_path):
         cfg = zenoh.Config.from_json5(
             json.dumps(
                 {
@@ -199,5 +199,12 @@ def test_a_50_mb_body_is_dropped_before_it_is_buffered():
             # no reply from the service: only Zenoh's own timeout marker
             assert [(r.ok, r.err.payload.to_bytes()) for r in replies] == [(None, b"Timeout")]
             ok = list(session.get("cap/planner/plan", payload=_req(), timeout=30.0))
+            overflow = DEEP_ERRORS["limits +-1e308 (allocation weights)"]
+            (err,) = list(session.get("cap/planner/plan", payload=overflow, timeout=30.0))
         assert ok and ok[0].ok is not None  # the link and the service are fine
+        assert_public(json.loads(err.err.payload.to_bytes()))
+        log = log_path.read_text()
     assert after - before < 20.0, (before, after)
+    # the worker's numerical warnings are in the request's log line, never raw
+    assert "RuntimeWarning" not in log and "encountered in" not in log, log
+    assert re.search(r"plan id=None .* status=invalid_request .* numerical_warnings=\d+", log)
