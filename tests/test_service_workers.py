@@ -113,3 +113,25 @@ def test_sigterm_stops_running_plans_after_the_grace_time(executor):
     assert codes == ["busy", "busy"], codes  # "shutting down; retry later"
     assert closed_in < 1.0 + 2.0, closed_in  # grace + start-to-exit, not the plan's ~5 s
     assert "Traceback" not in log, log
+
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = open(f"/proc/{entry}/stat").read()
+            except OSError:
+                continue
+            if int(stat.rpartition(")")[2].split()[1]) == pid:
+                kids.append(int(entry))
+    return kids
+
+
+def test_workers_exit_when_the_service_is_killed():
+    with served("orphan/planner", "--workers", "2") as (proc, _endpoint, _log):
+        children = _children(proc.pid)  # 2 workers and multiprocessing's resource tracker
+        assert len(children) >= 2
+        proc.kill()  # SIGKILL: no shutdown code runs
+        proc.wait()
+    _wait_until(lambda: not any(os.path.exists(f"/proc/{c}") for c in children), 10.0)
