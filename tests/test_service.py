@@ -95,6 +95,16 @@ def local_plan(paper_robot):
     return planner.plan(paper_robot, TASK, method="pseudoinverse")
 
 
+def plain_session(endpoint: str) -> zenoh.Session:
+    """A plain Zenoh client session to ``endpoint`` (as any other process would open)."""
+    cfg = {
+        "mode": "client",
+        "connect": {"endpoints": [endpoint]},
+        "scouting": {"multicast": {"enabled": False}},
+    }
+    return zenoh.open(zenoh.Config.from_json5(json.dumps(cfg)))
+
+
 def raw_query(session: zenoh.Session, key: str, payload: bytes | None, timeout: float = 10.0):
     """(ok, body) of the single reply, via a plain Zenoh get (as a non-Python client would)."""
     replies = list(

@@ -6,12 +6,11 @@ service's keys; a forged plan used to reach ``PlannerClient.plan`` 3 times out o
 
 from __future__ import annotations
 
-import json
 import logging
 
 import pytest
 import zenoh
-from test_service import ROBOT, TASK, assert_same_plan, running_server
+from test_service import ROBOT, TASK, assert_same_plan, plain_session, running_server
 
 import planner
 from models.errors import InvalidRequestError
@@ -30,16 +29,7 @@ def forger(genuine):
     _, endpoint = genuine
     fake = planner.plan(ROBOT, "line", method="pseudoinverse")
     body = wire.encode_plan_reply(fake)
-    cfg = zenoh.Config.from_json5(
-        json.dumps(
-            {
-                "mode": "client",
-                "connect": {"endpoints": [endpoint]},
-                "scouting": {"multicast": {"enabled": False}},
-            }
-        )
-    )
-    with zenoh.open(cfg) as session:
+    with plain_session(endpoint) as session:
 
         def answer(query: zenoh.Query) -> None:
             with query:

@@ -15,7 +15,7 @@ import warnings
 import numpy as np
 import pytest
 import zenoh
-from test_service import ROBOT, TASK, _req, running_server, served
+from test_service import ROBOT, TASK, _req, plain_session, running_server, served
 
 from service import PlannerClient, RequestProcessor
 from service.processor import CLOSED_FORM_STEP_TIME
@@ -176,16 +176,7 @@ def _rss_peak_mb(pid: int) -> float:
 
 def test_a_50_mb_body_is_dropped_before_it_is_buffered_and_warnings_stay_out_of_the_log():
     with served("cap/planner", "--workers", "1") as (proc, endpoint, log_path):
-        cfg = zenoh.Config.from_json5(
-            json.dumps(
-                {
-                    "mode": "client",
-                    "connect": {"endpoints": [endpoint]},
-                    "scouting": {"multicast": {"enabled": False}},
-                }
-            )
-        )
-        with zenoh.open(cfg) as session:
+        with plain_session(endpoint) as session:
             before = _rss_peak_mb(proc.pid)
             replies = list(
                 session.get(
