@@ -202,6 +202,7 @@ def main(argv: list[str] | None = None) -> dict:
 
     result = {
         "benchmark": "service",
+        "load_average_1min": os.getloadavg()[0],  # of the (shared) machine, at the start
         "robot": args.robot,
         "task": args.task,
         "method": args.method,
@@ -247,6 +248,7 @@ def main(argv: list[str] | None = None) -> dict:
         result["process_vs_thread_plans_per_s"] = {
             f"{a['clients']}_clients": a["plans_per_s"] / b["plans_per_s"] for a, b in zip(p, t)
         }
+    result["load_average_1min_end"] = os.getloadavg()[0]
     print(json.dumps(result, indent=2))
     return result
 
