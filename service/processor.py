@@ -1,7 +1,7 @@
 """Answering request bodies, without Zenoh: :class:`RequestProcessor` and its :class:`Outcome`.
 
 The server (:mod:`service.server`) hands each body to a processor, on a thread of its
-pool or in a worker process (one processor per process, built by :func:`init_worker`).
+pool or in a worker process (one processor per process, :mod:`service.workers`).
 A processor caches robots, their dynamics and named tasks, decodes the request with the
 declared models (:mod:`planner.requests`), plans or checks it within its time budget, and
 encodes the reply; it never raises: errors become error outcomes.
