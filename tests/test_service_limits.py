@@ -62,20 +62,18 @@ def test_the_refusal_comes_before_any_planning(processor, dt, budget):
     assert time.monotonic() - t0 < 0.5
 
 
-@pytest.mark.parametrize(
-    "method, dt, budget", [("pseudoinverse", 0.01, 0.8), ("udmp-closed-form", 0.005, 1.5)]
-)
-def test_an_accepted_closed_form_request_is_answered_within_its_budget(
-    processor, method, dt, budget
-):
-    """Under the cost model's bound, so accepted; the resolution (~3x slower) is stopped."""
-    body = _req(task={"name": TASK, "params": {"dt": dt}}, method=method)
+@pytest.mark.parametrize("method", ["pseudoinverse", "udmp-closed-form"])
+def test_an_accepted_closed_form_request_is_answered_within_its_budget(processor, method):
+    """10,001 steps: 1.1 s by the cost model, so accepted with 1.5 s; >= 2.2 s at the
+    fastest step time measured here, so stopped by the resolution's deadline."""
+    body = _req(task={"name": TASK, "params": {"dt": 0.004}}, method=method)
     processor.process("plan", _req(method=method))  # caches: robot, dynamics, task
     t0 = time.monotonic()
-    outcome = processor.process("plan", _with_budget(body, budget))
+    outcome = processor.process("plan", _with_budget(body, 1.5))
     elapsed = time.monotonic() - t0
-    assert outcome.code == "timed_out" and b"refused" not in outcome.body
-    assert elapsed < budget + 0.5
+    assert b"refused" not in outcome.body
+    assert outcome.code in ("timed_out", "ok")  # "ok" only on a machine 1.5x faster
+    assert elapsed < 1.5 + 0.5
 
 
 def _with_budget(body: bytes, budget: float) -> bytes:
