@@ -16,6 +16,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from argparse import ArgumentParser
@@ -40,6 +41,8 @@ from service.cli import add_request_arguments, run_request
 from service.errors import NoReplyError, ServiceBusyError, ServiceError, ServiceUnreachableError
 
 ROBOT, TASK = "paper-uvms", "square"
+#: A pool that starts in milliseconds, for tests of the transport (auth, ACL, TLS).
+LIGHT = {"executor": "thread", "warm": False}
 ARRAYS = ("t", "q", "w", "w_dot", "F", "ee", "ee_ref", "ee_raw")
 
 
@@ -90,6 +93,16 @@ def client(service):
 @pytest.fixture(scope="module")
 def local_plan(paper_robot):
     return planner.plan(paper_robot, TASK, method="pseudoinverse")
+
+
+def plain_session(endpoint: str) -> zenoh.Session:
+    """A plain Zenoh client session to ``endpoint`` (as any other process would open)."""
+    cfg = {
+        "mode": "client",
+        "connect": {"endpoints": [endpoint]},
+        "scouting": {"multicast": {"enabled": False}},
+    }
+    return zenoh.open(zenoh.Config.from_json5(json.dumps(cfg)))
 
 
 def raw_query(session: zenoh.Session, key: str, payload: bytes | None, timeout: float = 10.0):
@@ -497,7 +510,7 @@ def test_user_password_auth(tmp_path):
             }
         }
     }
-    with running_server(config=config, prefix="secure/planner") as (_, endpoint):
+    with running_server(config=config, prefix="secure/planner", **LIGHT) as (_, endpoint):
         with pytest.raises(ServiceUnreachableError):  # no credentials: session refused
             PlannerClient(endpoint, prefix="secure/planner", timeout=5.0)
         wrong = {"transport": {"auth": {"usrpwd": {"user": "mission", "password": "guess"}}}}
@@ -548,7 +561,7 @@ def test_access_control_limits_who_may_plan(tmp_path):
     def creds(user: str, password: str) -> dict:
         return {"transport": {"auth": {"usrpwd": {"user": user, "password": password}}}}
 
-    with running_server(config=config, prefix="acl/planner") as (_, endpoint):
+    with running_server(config=config, prefix="acl/planner", **LIGHT) as (_, endpoint):
         with PlannerClient(
             endpoint, prefix="acl/planner", timeout=1.0, config=creds("viewer", "v1ew")
         ) as viewer:
@@ -691,7 +704,7 @@ def test_tls_only_clients_trusting_the_ca_get_a_plan(tmp_path):
                 }
             )
         )
-        server = PlannerServer(config=server_file, prefix=prefix)
+        server = PlannerServer(config=server_file, prefix=prefix, **LIGHT)
         try:
             server.start()
         except ServiceError:  # port taken between the probe and the bind: retry
@@ -753,34 +766,46 @@ def test_uvms_plan_request_writes_a_plan_file(service, tmp_path, local_plan):
     assert_same_plan(planner.Plan.load(out), local_plan)
 
 
-def test_serve_process_closes_cleanly_on_sigterm():
+@contextlib.contextmanager
+def served(prefix: str, *args: str) -> Iterator[tuple[subprocess.Popen, str, Path]]:
+    """``uvms-plan serve`` in a subprocess on a free loopback port, once it is ready.
+
+    Yields (process, endpoint, log file); the process is killed if still running after.
+    """
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-c",
-            "import sys, service; sys.exit(service.serve_main(sys.argv[1:]))",
-            "--listen",
-            endpoint,
-            "--prefix",
-            "sig/planner",
-            "--log-level",
-            "WARNING",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
-    try:
-        line = proc.stdout.readline()  # "ready" once the queryables are declared
-        assert "ready" in line, (line, proc.stderr.read() if proc.poll() is not None else "")
+    with tempfile.TemporaryDirectory() as tmp:
+        log_path = Path(tmp) / "serve.log"
+        with open(log_path, "w") as log_file:
+            proc = subprocess.Popen(
+                [
+                    sys.executable,
+                    "-c",
+                    "import sys, service; sys.exit(service.serve_main(sys.argv[1:]))",
+                    "--listen",
+                    endpoint,
+                    "--prefix",
+                    prefix,
+                    *args,
+                ],
+                stdout=subprocess.PIPE,
+                stderr=log_file,
+                text=True,
+                env=env,
+            )
+        try:
+            line = proc.stdout.readline()  # "ready" once the queryables are declared
+            assert "ready" in line, (line, log_path.read_text())
+            yield proc, endpoint, log_path
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+
+
+def test_serve_process_closes_cleanly_on_sigterm():
+    with served("sig/planner", "--log-level", "WARNING") as (proc, endpoint, _):
         with PlannerClient(endpoint, prefix="sig/planner", timeout=10.0) as c:
             assert c.status()["prefix"] == "sig/planner"
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=10.0) == 0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
