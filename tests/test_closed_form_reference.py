@@ -1,0 +1,79 @@
+"""Closed-form plans against frozen reference plans of the interpreted implementation.
+
+``tests/data/closed_form_reference.npz`` holds plans of the scenarios' tasks (square, ramped
+square, circle, line, the ODIN moves) with both closed-form methods, faults on and off, and
+options that change the compiled configuration (bands, drag gradient, damping) or only its
+inputs (weights, gains, substeps, start state, actuator limits). They were written by the
+per-step Python implementation (``python benchmarks/closed_form.py --freeze PATH``, which
+keeps that implementation as its "before" reference); rows are every 5th node and the last.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import models
+import planner
+
+DATA = Path(__file__).parent / "data" / "closed_form_reference.npz"
+#: Largest difference to the frozen plans, relative to each array's peak (at least 1).
+TOL = {"frozen_plan": 1e-9}
+
+
+@pytest.fixture(scope="module")
+def frozen():
+    with np.load(DATA) as data:
+        return {k: data[k] for k in data.files}
+
+
+def _cases() -> list[dict]:
+    with np.load(DATA) as data:
+        return json.loads(str(data["cases"]))
+
+
+@pytest.fixture(scope="module")
+def dynamics(paper_dyn):
+    return {"paper-uvms": paper_dyn, "odin": models.Dynamics(models.load_robot("odin"))}
+
+
+def _rows(n_nodes: int) -> np.ndarray:
+    return np.unique(np.r_[np.arange(0, n_nodes, 5), n_nodes - 1])
+
+
+@pytest.mark.parametrize("case", _cases(), ids=lambda c: c["id"])
+def test_plan_matches_the_frozen_reference(case, frozen, dynamics):
+    dyn = dynamics[case.get("robot", "paper-uvms")]
+    p = planner.plan(
+        dyn.robot,
+        case["task"],
+        method=case["method"],
+        faults=[tuple(f) for f in case.get("faults", ())],
+        options=case.get("options"),
+        start_state=case.get("start_state"),
+        actuator_limits=case.get("actuator_limits"),
+        dynamics=dyn,
+    )
+    cid = case["id"]
+    assert len(p.t) == int(frozen[f"{cid}/n_nodes"])
+    idx = _rows(len(p.t))
+    got = {"q": p.q[idx], "w": p.w[idx], "w_dot": p.w_dot[idx], "F": p.F[idx[idx < len(p.F)]]}
+    for key, value in got.items():
+        ref = frozen[f"{cid}/{key}"]
+        scale = max(1.0, float(np.abs(ref).max()))
+        err = float(np.abs(value - ref).max()) / scale
+        assert err <= TOL["frozen_plan"], f"{cid}: {key} differs by {err:.3g} (relative)"
+    ref_unmet = float(frozen[f"{cid}/unmet_max"])
+    unmet = p.stats["allocation_unmet_max"]
+    assert abs(unmet - ref_unmet) <= TOL["frozen_plan"] * max(1.0, ref_unmet)
+
+
+def test_the_frozen_cases_cover_both_methods_and_the_scenarios():
+    cases = _cases()
+    assert {c["method"] for c in cases} == {"pseudoinverse", "udmp-closed-form"}
+    tasks = {c["task"] if isinstance(c["task"], str) else c["task"]["name"] for c in cases}
+    assert tasks == {"square", "circle", "line", "odin-depth-sway-surge"}
+    assert any(c.get("faults") for c in cases) and any(not c.get("faults") for c in cases)
