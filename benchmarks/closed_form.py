@@ -3,13 +3,19 @@
 "before" is the interpreted implementation the compiled one replaced (kept here, and only
 here, as the reference): a per-step Python loop around CasADi calls and numpy SVDs, and a
 per-interval Python allocation. "after" is the product (``planner.plan``). Both run the
-same requests interleaved, so they see the same machine load; the JSON gives the median
-plan time of each, the speed-up, the largest difference between their plans, and the
-time of two plans on two threads against one after another (the GIL).
+same requests interleaved (tasks loaded once), so they see the same machine load; the JSON
+gives the median plan time of each, the speed-up, the largest difference between their
+plans, the plan time per number of steps in one compiled call (``--blocks``), and two
+plans on two threads against one (next to native code that releases the GIL, which shows
+whether a second core was free at the time).
+
+``--sensitivity`` perturbs every pseudoinverse of the "before" implementation by 1e-15
+and reports how far its own plan moves, next to the after-vs-before difference.
 
 Usage:
-    python benchmarks/closed_form.py [--repeat 5] [--threads-repeat 5]
+    python benchmarks/closed_form.py [--repeat 7] [--threads-repeat 5] [--blocks 1,16,64,256]
     python benchmarks/closed_form.py --freeze tests/data/closed_form_reference.npz
+    python benchmarks/closed_form.py --sensitivity [CASE ...]
 
 ``--freeze`` writes the frozen reference plans of ``tests/test_closed_form_reference.py``
 with the "before" implementation (a few scenarios' tasks, both methods, options that change
@@ -20,12 +26,14 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import hashlib
 import json
+import os
 import statistics
 import sys
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 from unittest import mock
@@ -39,6 +47,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 
 import models  # noqa: E402
 import planner  # noqa: E402
+import planner.methods._closed_form_step as _step_module  # noqa: E402
 import planner.methods.pseudoinverse as _pi_module  # noqa: E402
 import planner.methods.udmp_closed_form as _udmp_module  # noqa: E402
 from models.errors import SolverError  # noqa: E402
@@ -296,18 +305,50 @@ def freeze(path: Path) -> None:
 
 
 # ----------------------------------------------------------------------------- measure
-def _difference(a: planner.Plan, b: planner.Plan) -> float:
-    return max(float(np.abs(getattr(a, k) - getattr(b, k)).max()) for k in ("q", "w", "F"))
+def _relative(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
 
 
-def _two_threads(run, repeat: int) -> dict[str, float]:
+def _differences(a: planner.Plan, b: planner.Plan) -> dict[str, float]:
+    """Largest difference per array, relative to the peak of ``b`` (at least 1)."""
+    return {k: _relative(getattr(a, k), getattr(b, k)) for k in ("q", "w", "w_dot", "F")}
+
+
+def sensitivity(case_id: str) -> dict[str, Any]:
+    """How far the "before" plan of a case moves when every pseudoinverse it takes is
+    perturbed by 1e-15 (relative), next to the after-vs-before difference: where the
+    first is large, the case is decided by rounding."""
+    import problems.allocation.closed_form as closed_form
+
+    case = next(c for c in CASES if c["id"] == case_id)
+    dyn: dict[str, Any] = {}
+    after = plan_case(case, dyn)
+    exact = closed_form.weighted_pseudoinverse
+
+    def perturbed(*args, **kwargs):
+        return exact(*args, **kwargs) * (1.0 + 1e-15)
+
+    with before():
+        ref = plan_case(case, dyn)
+        with (
+            mock.patch.object(closed_form, "weighted_pseudoinverse", perturbed),
+            mock.patch(f"{__name__}.weighted_pseudoinverse", perturbed),
+        ):
+            moved = plan_case(case, dyn)
+    return {
+        "case": case_id,
+        "after_vs_before": _differences(after, ref),
+        "before_perturbed_vs_before": _differences(moved, ref),
+    }
+
+
+def _parallel(run: Callable[[], None], repeat: int) -> dict[str, float]:
     """Median wall time of ``run()`` alone and of two ``run()`` on two threads at once."""
     one, two = [], []
     for _ in range(repeat):
         t0 = time.perf_counter()
         run()
-        run()
-        one.append((time.perf_counter() - t0) / 2)
+        one.append(time.perf_counter() - t0)
         threads = [threading.Thread(target=run) for _ in range(2)]
         t0 = time.perf_counter()
         for th in threads:
@@ -316,29 +357,55 @@ def _two_threads(run, repeat: int) -> dict[str, float]:
             th.join()
         two.append(time.perf_counter() - t0)
     m1, m2 = statistics.median(one), statistics.median(two)
-    # 1.0: the two threads ran in parallel; 2.0: one after the other (GIL)
-    return {"one_plan_s": m1, "two_threads_s": m2, "ratio_two_threads_over_one": m2 / m1}
+    # 1.0: the two ran in parallel; 2.0: one after the other (the GIL, or no free core)
+    return {"one_s": m1, "two_threads_s": m2, "ratio_two_threads_over_one": m2 / m1}
+
+
+def _control() -> None:
+    """Native work that releases the GIL (hashlib on 16 MiB): what parallel looks like now."""
+    data = b"\0" * (1 << 24)
+    for _ in range(3):
+        hashlib.sha256(data).digest()
+
+
+def _timed(run: Callable[[], Any], repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--threads-repeat", type=int, default=5)
+    ap.add_argument("--blocks", default="1,16,64,256", help="steps per compiled call to try")
     ap.add_argument("--freeze", type=Path, default=None, help="write the reference plans")
+    ap.add_argument("--sensitivity", nargs="*", default=None, metavar="CASE")
     args = ap.parse_args()
     if args.freeze is not None:
         freeze(args.freeze)
         return
+    if args.sensitivity is not None:
+        ids = args.sensitivity or ["ramp-udmp", "ramp-udmp-undamped", "odin-pi", "odin-udmp"]
+        print(json.dumps([sensitivity(c) for c in ids], indent=2))
+        return
     dyn = {"paper-uvms": models.Dynamics(models.load_robot("paper-uvms"))}
+    tasks = {
+        "square": planner.load_task("square"),
+        "ramped-square": planner.load_task(RAMPED_SQUARE),
+    }
     cases = {
-        f"{task_id}/{method}": {"task": task, "method": method, "faults": FAULTS}
-        for task_id, task in (("square", "square"), ("ramped-square", RAMPED_SQUARE))
+        f"{name}/{method}": {"task": task, "method": method, "faults": FAULTS}
+        for name, task in tasks.items()
         for method in ("pseudoinverse", "udmp-closed-form")
     }
-    for case in cases.values():  # builds, compiles or loads once, outside the timing
+    for case in cases.values():  # compile or load once, outside the timing
         plan_case(case, dyn)
     times: dict[str, dict[str, list[float]]] = {c: {"before": [], "after": []} for c in cases}
-    diff: dict[str, float] = {}
+    diff: dict[str, dict[str, float]] = {}
     for _ in range(args.repeat):
         for name, case in cases.items():  # interleaved: same machine load
             t0 = time.perf_counter()
@@ -348,23 +415,36 @@ def main() -> None:
             t0 = time.perf_counter()
             new = plan_case(case, dyn)
             times[name]["after"].append(time.perf_counter() - t0)
-            diff[name] = _difference(old, new)
+            diff[name] = _differences(new, old)
     out: dict[str, Any] = {"benchmark": "closed_form", "robot": "paper-uvms", "faults": FAULTS}
     out["repeat"] = args.repeat
+    out["load_average_1min"] = os.getloadavg()[0]
+    out["task_load_s"] = {  # planner.plan given a task spec also builds the task
+        name: _timed(lambda s=spec: planner.load_task(s), args.repeat)
+        for name, spec in (("square", "square"), ("ramped-square", RAMPED_SQUARE))
+    }
     out["plans"] = {}
     for name, tt in times.items():
         b, a = statistics.median(tt["before"]), statistics.median(tt["after"])
         out["plans"][name] = {
-            "intervals": len(plan_case(cases[name], dyn).t) - 1,
+            "intervals": len(cases[name]["task"].time_grid()) - 1,
             "before_s": b,
             "after_s": a,
             "speedup": b / a,
-            "max_abs_difference": diff[name],
+            "relative_difference": diff[name],
         }
     ramp = cases["ramped-square/udmp-closed-form"]
-    out["gil"] = {"after": _two_threads(lambda: plan_case(ramp, dyn), args.threads_repeat)}
+    out["block_steps"] = {}  # steps per compiled call
+    for block in (int(b) for b in args.blocks.split(",")):
+        with mock.patch.object(_step_module, "BLOCK_STEPS", block):
+            plan_case(ramp, dyn)  # compile or load
+            out["block_steps"][str(block)] = _timed(lambda: plan_case(ramp, dyn), args.repeat)
+    out["threads"] = {
+        "control_native_gil_released": _parallel(_control, args.threads_repeat),
+        "after": _parallel(lambda: plan_case(ramp, dyn), args.threads_repeat),
+    }
     with before():  # the patch is process-wide: both threads run the interpreted code
-        out["gil"]["before"] = _two_threads(lambda: plan_case(ramp, dyn), args.threads_repeat)
+        out["threads"]["before"] = _parallel(lambda: plan_case(ramp, dyn), args.threads_repeat)
     print(json.dumps(out, indent=2))
 
 

@@ -5,23 +5,31 @@ pseudoinverse of eq. (29), ``F = Psi E^T (E Psi E^T)^+ tau`` with
 ``Psi = diag(mask / hbar)`` and the saturation weights ``hbar`` of eqs. (33)-(35)
 computed from the previous interval's forces. Forces are *not* clipped: a closed-form
 plan reports where it needs more than its actuators give (see the plan metrics).
+
+The intervals depend on each other through ``hbar``, so the whole grid runs as one
+compiled sequential scan (:func:`feedforward_block`: a CasADi ``mapaccum`` of one
+interval's inverse dynamics, allocation and saturation update), a few calls per plan with
+numbers only (:mod:`planner.compiled`). The pseudoinverse is the Jacobi SVD of
+:func:`problems.allocation.symbolic.weighted_pseudoinverse_sx`, with the numpy version's
+rank cut-off.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from models.dynamics import Dynamics
 from models.robot import Robot
-from problems.allocation.closed_form import (
-    allocate_closed_form,
-    saturation_gradient,
-    saturation_weights,
-)
+from planner.compiled import block_function, closed_form_functions, padded_length, scan_blocks
+from problems.allocation.symbolic import saturation_weights_sx, weighted_pseudoinverse_sx
 
-__all__ = ["Feedforward", "feedforward_forces"]
+__all__ = ["FEEDFORWARD_BLOCK", "Feedforward", "feedforward_block", "feedforward_forces"]
+
+#: Intervals per call of the compiled scan.
+FEEDFORWARD_BLOCK = 64
 
 
 @dataclass(frozen=True)
@@ -31,6 +39,34 @@ class Feedforward:
     masks: np.ndarray  # (N, p)
     unmet: np.ndarray  # (N, 6+n): tau - E F
     unmet_max: float
+
+
+def feedforward_block(dyn: Dynamics, block: int = FEEDFORWARD_BLOCK) -> ca.Function:
+    """``(s0, U, p) -> (S, Y)`` over ``block`` intervals, ``feedforward_block<block>``.
+
+    One interval: ``s = [hbar; |dH/dF|_prev]`` (2p), ``u = [q; w; w_dot; mask]``
+    (3 nd + p), ``p = [F_min; F_max; saturation]`` (2p + 1, saturation 0 or 1);
+    ``y = [F; tau - E F; tau]`` (p + 2 nd). Start from ``s0 = [1..1; 0..0]``.
+    """
+    nd, na = dyn.n_dof, dyn.n_actuators
+    E = dyn.robot.allocation_matrix
+    s = ca.SX.sym("s", 2 * na)
+    u = ca.SX.sym("u", 3 * nd + na)
+    p = ca.SX.sym("p", 2 * na + 1)
+    hbar, g_prev = s[:na], s[na:]
+    q, w, w_dot, mask = u[:nd], u[nd : 2 * nd], u[2 * nd : 3 * nd], u[3 * nd :]
+    limits = ca.horzcat(p[:na], p[na : 2 * na])
+    saturation = p[2 * na]
+    tau = dyn.functions["inverse_dynamics"](q, w, w_dot)
+    X = weighted_pseudoinverse_sx(E, mask / hbar)  # (p, nd)
+    F = ca.mtimes(X, tau)
+    unmet = tau - ca.mtimes(ca.DM(E), F)
+    hbar_next, g = saturation_weights_sx(F, limits, g_prev)
+    s_next = ca.vertcat(
+        ca.if_else(saturation, hbar_next, ca.DM.ones(na)), ca.if_else(saturation, g, 0 * g)
+    )
+    step = ca.Function("feedforward", [s, u, p], [s_next, ca.vertcat(F, unmet, tau)])
+    return block_function(step, block)
 
 
 def feedforward_forces(
@@ -43,29 +79,31 @@ def feedforward_forces(
     faults=(),
     saturation: bool = True,
 ) -> Feedforward:
-    """Actuator forces on the intervals ``[t_k, t_k+1)`` (N, p) from the node states."""
+    """Actuator forces on the intervals ``[t_k, t_k+1)`` (N, p) from the node states.
+
+    ``robot`` may differ from ``dyn.robot`` in its actuator limits only.
+    """
     N = len(t) - 1
-    tau = dyn.inverse_dynamics(q[:N], w[:N], w_dot[:N])
+    nd, na = robot.n_dof, robot.n_actuators
     # An actuator failing at t_f gives no force on any interval that ends after t_f
     # (t_k+1 > t_f), the same rule as the NLP: "from that time on, zero".
-    masks = np.ones((N, robot.n_actuators))
+    masks = np.ones((N, na))
     for idx, tf in robot.normalize_faults(faults):
         masks[t[1:] > tf, idx] = 0.0
-    E = robot.allocation_matrix
+    if N == 0:
+        empty = np.zeros((0, nd))
+        return Feedforward(F=np.zeros((0, na)), tau=empty, masks=masks, unmet=empty, unmet_max=0.0)
+    K = FEEDFORWARD_BLOCK
+    if not all(np.isfinite(a[:N]).all() for a in (q, w, w_dot)):
+        dyn.inverse_dynamics(q[:N], w[:N], w_dot[:N])  # raises, naming the argument
+    fn = closed_form_functions(
+        dyn, {"feedforward": K}, lambda: [feedforward_block(dyn, K)], (__name__,)
+    )[f"feedforward_block{K}"]
+    U = np.zeros((padded_length(N, K), 3 * nd + na))
+    U[:N] = np.hstack([q[:N], w[:N], w_dot[:N], masks])
+    U[N:, : 3 * nd] = U[N - 1, : 3 * nd]  # padding: the last state, no actuator
     limits = robot.actuator_limits
-    span = limits[:, 1] - limits[:, 0]
-    F = np.zeros((N, robot.n_actuators))
-    unmet = np.zeros_like(tau)
-    prev_grad = None
-    hbar = np.ones(robot.n_actuators)
-    for k in range(N):
-        F[k], unmet[k] = allocate_closed_form(E, tau[k], masks[k], hbar)
-        if saturation:
-            # eqs. (33)-(35) are defined inside the limits: evaluate them at the forces
-            # clipped to 99 % of the range.
-            Fc = np.clip(F[k], limits[:, 0] + 0.005 * span, limits[:, 1] - 0.005 * span)
-            hbar = saturation_weights(Fc, limits, previous_grad=prev_grad)
-            prev_grad = saturation_gradient(Fc, limits)
-    return Feedforward(
-        F=F, tau=tau, masks=masks, unmet=unmet, unmet_max=float(np.abs(unmet).max()) if N else 0.0
-    )
+    P = np.r_[limits[:, 0], limits[:, 1], float(saturation)]
+    _, Y = scan_blocks(fn, np.r_[np.ones(na), np.zeros(na)], U, P)
+    F, unmet, tau = Y[:N, :na], Y[:N, na : na + nd], Y[:N, na + nd :]
+    return Feedforward(F=F, tau=tau, masks=masks, unmet=unmet, unmet_max=float(np.abs(unmet).max()))

@@ -22,6 +22,19 @@ import planner
 DATA = Path(__file__).parent / "data" / "closed_form_reference.npz"
 #: Largest difference to the frozen plans, relative to each array's peak (at least 1).
 TOL = {"frozen_plan": 1e-9}
+#: Cases whose frozen plan is decided by rounding, with the measured reason: a 1e-15
+#: relative perturbation of every pseudoinverse in the *frozen* (interpreted)
+#: implementation moves its own plan by the amount given, so no reimplementation can
+#: meet 1e-9 there (``python benchmarks/closed_form.py`` prints the differences).
+TOL_ROUNDING = {
+    # undamped, W_2 on the arm's rank-2 Jacobian: q moves 1.6e-6 (measured 6e-8 here)
+    "ramp-udmp-undamped": {"q": 1e-5, "w": 1e-5, "w_dot": 1e-5, "F": 1e-5},
+    # hovering between the ODIN moves the four vertical thrusters carry equal forces, and
+    # eq. (35) decides approaching / departing from |dH/dF| values that differ by 1e-18:
+    # F moves 1.9e-4 (relative) in odin-udmp; measured 1.9e-4 here for odin-pi
+    "odin-pi": {"F": 1e-3},
+    "odin-udmp": {"F": 1e-3},
+}
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +78,8 @@ def test_plan_matches_the_frozen_reference(case, frozen, dynamics):
         ref = frozen[f"{cid}/{key}"]
         scale = max(1.0, float(np.abs(ref).max()))
         err = float(np.abs(value - ref).max()) / scale
-        assert err <= TOL["frozen_plan"], f"{cid}: {key} differs by {err:.3g} (relative)"
+        tol = TOL_ROUNDING.get(cid, {}).get(key, TOL["frozen_plan"])
+        assert err <= tol, f"{cid}: {key} differs by {err:.3g} (relative)"
     ref_unmet = float(frozen[f"{cid}/unmet_max"])
     unmet = p.stats["allocation_unmet_max"]
     assert abs(unmet - ref_unmet) <= TOL["frozen_plan"] * max(1.0, ref_unmet)

@@ -444,8 +444,8 @@ def test_request_over_its_time_budget_is_timed_out(client):
     with pytest.raises(PlanningTimeout) as info:  # spent before planning starts
         client.plan(ROBOT, TASK, "udmp-closed-form", allowed_planning_time=1e-4)
     assert info.value.field == "allowed_planning_time"
-    with pytest.raises(PlanningTimeout):  # the planner itself runs past it (~0.3 s)
-        client.plan(ROBOT, TASK, "udmp-closed-form", allowed_planning_time=0.05)
+    with pytest.raises(PlanningTimeout):  # the planner itself runs past it (~0.03 s)
+        client.plan(ROBOT, TASK, "udmp-closed-form", allowed_planning_time=0.005)
     assert time.monotonic() - t0 < 3.0  # answered, not left to the client's timeout
 
 

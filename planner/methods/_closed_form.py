@@ -36,29 +36,20 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from models.dynamics import Dynamics
 from models.errors import SolverError
 from models.modal import ModalAnalysis, modal_analysis
 from models.robot import Robot
+from planner.compiled import padded_length, scan_blocks
 from planner.feedforward import feedforward_forces
+from planner.methods._closed_form_step import StepConfig, resolution_functions, step_parameters
 from planner.methods.base import MethodResult
 from planner.methods.context import Deadline, PlanningContext
 from planner.requests.options import ClosedFormOptions
-from problems.allocation.closed_form import weighted_pseudoinverse
 
-__all__ = [
-    "DragGradient",
-    "JointTrajectory",
-    "closed_form_result",
-    "resolve_closed_form",
-    "udmp_weights",
-]
-
-#: Integration steps between two deadline checks (a check costs ~1 us, a step ~100 us).
-_CHECK_EVERY = 64
+__all__ = ["JointTrajectory", "closed_form_result", "resolve_closed_form", "udmp_weights"]
 
 
 @dataclass(frozen=True)
@@ -76,25 +67,6 @@ class JointTrajectory:
     steps: int
 
 
-class DragGradient:
-    """``grad p`` of ``p = D(q, w)^T W_D D(q, w)`` with ``w = B(q)^-1 q_dot`` (eq. 41)."""
-
-    def __init__(self, dyn: Dynamics, scale: float) -> None:
-        nd = dyn.n_dof
-        q = ca.SX.sym("q", nd)
-        qd = ca.SX.sym("q_dot", nd)
-        B = dyn.functions["velocity_transform"](q)
-        w = ca.solve(B, qd)
-        D = dyn.functions["drag_vector"](q, w)
-        p = ca.dot(D, D) / scale**2
-        self.fn = ca.Function(
-            "drag_potential_gradient", [q, qd], [ca.gradient(p, q) + ca.gradient(p, qd)]
-        )
-
-    def __call__(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        return np.asarray(self.fn(q, qd)).ravel()
-
-
 def _winv(h: np.ndarray, active: np.ndarray) -> np.ndarray:
     """Diagonal of ``W^-1`` scaled to a largest entry of 1.
 
@@ -105,6 +77,14 @@ def _winv(h: np.ndarray, active: np.ndarray) -> np.ndarray:
     winv = np.where(active, 1.0 / h, 0.0)
     top = winv.max()
     return winv / top if top > 0 else winv
+
+
+def _fine_grid(t: np.ndarray, substeps: int) -> np.ndarray:
+    """``substeps`` equal steps per interval of ``t`` and its last node (the values of
+    ``np.linspace(t_k, t_k+1, substeps, endpoint=False)``, interval by interval)."""
+    step = np.diff(t) / substeps
+    inner = np.arange(substeps)[None, :] * step[:, None] + t[:-1, None]
+    return np.concatenate([inner.ravel(), t[-1:]])
 
 
 def resolve_closed_form(
@@ -118,10 +98,12 @@ def resolve_closed_form(
     reference: Any,
     opts: ClosedFormOptions,
     winv_all: np.ndarray,
-    drag_gradient: DragGradient | None = None,
     deadline: Deadline | None = None,
 ) -> JointTrajectory:
     """Integrate the multi-level resolution on the grid ``t``.
+
+    ``opts.substeps`` explicit Euler steps per interval, a block of them per call of the
+    compiled step (:mod:`planner.methods._closed_form_step`).
 
     Parameters
     ----------
@@ -134,7 +116,7 @@ def resolve_closed_form(
     winv_all
         ``W^{-1}`` of the last level (all coordinates) that takes feedback and residuals.
     deadline
-        Checked every few integration steps (:class:`~models.errors.PlanningTimeout`).
+        Checked before every block of steps (:class:`~models.errors.PlanningTimeout`).
 
     Raises
     ------
@@ -142,98 +124,49 @@ def resolve_closed_form(
         The integration diverged (non-finite coordinates), with the time it did.
     """
     t0 = time.perf_counter()
-    fns = dyn.functions
-    nd = robot.n_dof
-    N = len(t) - 1
-    sub = opts.substeps
-    # fine grid for integration
-    tf = np.concatenate(
-        [np.linspace(t[k], t[k + 1], sub, endpoint=False) for k in range(N)] + [t[-1:]]
-    )
-    x_ref = reference.position(tf)
-    v_ref = reference.velocity(tf)
-    band_acc = [b.acceleration(tf) for b in bands]
-    B0 = np.asarray(fns["velocity_transform"](q0))
-    qd_bands = [np.zeros(nd) for _ in bands]
-    qd_bands[0] = np.linalg.solve(B0, w0)
-    q = np.array(q0, dtype=float)
-    eye = np.eye(nd)
-    posture = (np.arange(nd) >= 6).astype(float)
-    qs = np.zeros((len(tf), nd))
-    qds = np.zeros((len(tf), nd))
-    qdds = np.zeros((len(tf), nd))
-    ee = np.zeros((len(tf), 3))
-    for i in range(len(tf)):
-        if deadline is not None and i % _CHECK_EVERY == 0:
-            deadline.check(f"in the closed-form resolution at t = {tf[i]:.3f} s")
-        J = np.asarray(fns["ee_jacobian"](q))
-        qd = sum(qd_bands)
-        Jdot = np.asarray(fns["ee_jacobian_dot"](q, qd))
-        x = np.asarray(fns["ee_position"](q)).ravel()
-        e = x_ref[i] - x
-        ed = v_ref[i] - J @ qd
-        residual = opts.kp * e + opts.kd * ed
-        qdd_total = np.zeros(nd)
-        grad = drag_gradient(q, qd) if drag_gradient is not None and opts.drag_gain > 0 else None
-        # highest band first: its leftovers cascade down to the lower levels
-        qdd_bands = [np.zeros(nd) for _ in bands]
-        for b in range(len(bands) - 1, -1, -1):
-            Jp = weighted_pseudoinverse(J, weights_inv[b], damping=opts.damping)
-            jdot = Jdot @ qd_bands[b]  # the bands add up to Jdot(q, q_dot) q_dot
-            demand = band_acc[b][i] - jdot
-            if b == 0:
-                demand = demand + residual
-                residual = np.zeros(3)
-            qdd = Jp @ demand
-            left = demand - J @ qdd
-            if opts.route_residual:
-                residual = residual + left
-            N_proj = eye - Jp @ J
-            phi = -opts.k_null * qd_bands[b] - opts.k_posture * posture * (q - q0) / len(bands)
-            if grad is not None:
-                phi = phi - opts.drag_gain * grad
-            qdd_bands[b] = qdd + N_proj @ ((weights_inv[b] > 0) * phi)
-        if np.linalg.norm(residual) > 0:
-            Jp_all = weighted_pseudoinverse(J, winv_all, damping=opts.damping)
-            qdd_bands[0] = qdd_bands[0] + Jp_all @ residual
-        qdd_total = sum(qdd_bands)
-        qs[i], qds[i], qdds[i], ee[i] = q, qd, qdd_total, x
-        if i == len(tf) - 1:
-            break
-        h = tf[i + 1] - tf[i]
-        for b in range(len(bands)):
-            qd_bands[b] = qd_bands[b] + h * qdd_bands[b]
-        q = q + h * sum(qd_bands)
-        if not np.all(np.isfinite(q)):
+    nd, nb = robot.n_dof, len(bands)
+    fns = resolution_functions(dyn, StepConfig.of(nb, opts.drag_gain, opts.damping))
+    tf = _fine_grid(t, opts.substeps)
+    n = len(tf)
+    U = np.zeros((padded_length(n, fns["block"].size2_in(1)), 7 + 3 * nb))
+    U[:n, 0:3] = reference.position(tf)
+    U[:n, 3:6] = reference.velocity(tf)
+    for b, band in enumerate(bands):
+        U[:n, 6 + 3 * b : 9 + 3 * b] = band.acceleration(tf)
+    U[: n - 1, 6 + 3 * nb] = np.diff(tf)  # the last step (and the padding) does not move
+    x0 = np.zeros(nd * (1 + nb))
+    x0[:nd] = q0
+    x0[nd : 2 * nd] = np.linalg.solve(np.asarray(dyn.functions["velocity_transform"](q0)), w0)
+
+    def check_deadline(start: int) -> None:
+        if deadline is not None:
+            deadline.check(f"in the closed-form resolution at t = {tf[start]:.3f} s")
+
+    def check_finite(start: int, X: np.ndarray) -> None:
+        moved = X[: max(0, min(len(X), n - 1 - start)), :nd]  # steps that update q
+        finite = np.isfinite(moved).all(axis=1)
+        if not finite.all():
+            i = start + int(np.argmin(finite))
             raise SolverError(f"closed-form resolution diverged at t = {tf[i]:.3f} s")
-    idx = np.arange(0, len(tf), sub)
-    q_g, qd_g, qdd_g = qs[idx], qds[idx], qdds[idx]
-    # quasi-velocities: w = B^-1 q', w' = B^-1 (q'' - B' w)
-    w = np.array(
-        [
-            np.linalg.solve(np.asarray(fns["velocity_transform"](qk)), qdk)
-            for qk, qdk in zip(q_g, qd_g)
-        ]
-    )
-    Bdw = np.asarray(fns["qddot"](q_g.T, w.T, np.zeros_like(w).T)).T
-    w_dot = np.array(
-        [
-            np.linalg.solve(np.asarray(fns["velocity_transform"](qk)), r)
-            for qk, r in zip(q_g, qdd_g - Bdw)
-        ]
-    )
+
+    P = step_parameters(q0, weights_inv, winv_all, opts)
+    X, Y = scan_blocks(fns["block"], x0, U, P, check_deadline, check_finite)
+    qs = np.vstack([q0, X[: n - 1, :nd]])  # q at the start of every step
+    idx = np.arange(0, n, opts.substeps)
+    q_g, qd_g, qdd_g, ee = qs[idx], Y[idx, :nd], Y[idx, nd : 2 * nd], Y[idx, 2 * nd :]
+    w, w_dot = (a.full().T for a in fns["node_rates"](q_g.T, qd_g.T, qdd_g.T))
     dt = np.gradient(t)
     q_ddd = np.gradient(qdd_g, axis=0) / dt[:, None]
     return JointTrajectory(
         t=t,
         q=q_g,
-        w=w,
-        w_dot=w_dot,
+        w=np.ascontiguousarray(w),
+        w_dot=np.ascontiguousarray(w_dot),
         q_ddd=q_ddd,
-        ee=ee[idx],
-        ee_ref=x_ref[idx],
+        ee=ee,
+        ee_ref=U[idx, 0:3],
         solve_time=time.perf_counter() - t0,
-        steps=len(tf),
+        steps=n,
     )
 
 
@@ -270,7 +203,6 @@ def closed_form_result(
     eq. (29) (with the saturation weights of eqs. 33-35 when ``opts.saturation_weights``).
     """
     dyn = ctx.dynamics
-    drag = DragGradient(dyn, opts.drag_scale) if opts.drag_gain > 0 else None
     traj = resolve_closed_form(
         ctx.robot,
         dyn,
@@ -282,7 +214,6 @@ def closed_form_result(
         reference,
         opts,
         winv_all,
-        drag,
         ctx.deadline,
     )
     ctx.deadline.check("after the closed-form resolution")

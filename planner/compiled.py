@@ -1,0 +1,214 @@
+"""The closed forms' CasADi Functions, compiled once and cached on disk like the NLP's.
+
+The closed-form planners call a few Functions per plan with numbers only (the resolution
+step over a block of steps, the node rates, the feedforward scan). Each set is built from
+the robot's :class:`models.Dynamics` for one configuration, compiled with the system
+``gcc`` (:mod:`problems.trajectory.compile`) and published in the NLP's
+:class:`~problems.trajectory.cache.SolverCache` (``~/.cache/uvms-planner`` or
+``$UVMS_PLANNER_CACHE``), keyed by what determines the code: the robot's numbers apart
+from its actuator limits (those are inputs), the dynamics' switches, the configuration and
+the source version. A second plan of the same configuration finds the loaded Functions in
+memory; a second process loads the shared libraries from disk. Without a C compiler the
+serialised (interpreted, slower) Functions are stored instead, with a one-line warning.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import sys
+import warnings
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+import problems.allocation.symbolic as symbolic
+from models.dynamics import Dynamics
+from models.errors import SolverError
+from problems.trajectory.build import code_sources
+from problems.trajectory.cache import SolverCache, default_cache
+from problems.trajectory.compile import compiler_available, load_functions, store_functions
+
+__all__ = [
+    "COMPILER",
+    "COMPILER_FLAGS",
+    "block_function",
+    "closed_form_functions",
+    "dynamics_key",
+    "padded_length",
+    "scan_blocks",
+]
+
+#: The C compiler and its flags: ``-O1`` compiles a step library in a few seconds, and no
+#: contraction into fused multiply-adds, so every platform rounds like the interpreter.
+COMPILER = "gcc"
+COMPILER_FLAGS = ("-O1", "-ffp-contract=off")
+
+_KIND = "closed-form/functions"
+
+
+@functools.lru_cache(maxsize=8)
+def _code_version(sources: tuple[str, ...]) -> str:
+    """Hash of the files of the modules named in ``sources``, this module, the symbolic
+    pseudoinverses and the dynamics (with the modules the NLP's cache key lists for them;
+    a change there also recompiles these, which is harmless)."""
+    mods = {m.__name__: m for m in code_sources()}
+    for name in (*sources, __name__, symbolic.__name__):
+        mods[name] = sys.modules[name]
+    h = hashlib.sha256()
+    for name in sorted(mods):
+        h.update(Path(mods[name].__file__).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def dynamics_key(dyn: Dynamics) -> dict[str, Any]:
+    """What of ``dyn`` enters the compiled code: the robot's numbers with its actuator
+    limits left out (they are inputs), and the dynamics' switches."""
+    robot = dyn.robot
+    neutral = robot.with_actuator_limits(np.tile([-1.0, 1.0], (robot.n_actuators, 1)))
+    return {
+        "robot": neutral.fingerprint(),
+        "added_mass": dyn.with_added_mass,
+        "drag": dyn.with_drag,
+        "restoring": dyn.with_restoring,
+        "drag_smoothing": dyn.drag_smoothing,
+    }
+
+
+def closed_form_functions(
+    dyn: Dynamics,
+    config: Mapping[str, Any],
+    build: Callable[[], list[ca.Function]],
+    sources: tuple[str, ...],
+    cache: SolverCache | None = None,
+) -> dict[str, ca.Function]:
+    """The Functions ``build()`` makes for ``dyn`` and ``config`` (JSON-able), by name:
+    from memory, from disk, or built, compiled and published now.
+
+    ``sources`` names the modules (imported) whose code defines them: a change of their
+    files gives a new cache key."""
+    cache = cache if cache is not None else default_cache()
+    compile_code = compiler_available(COMPILER)
+    if not compile_code:
+        warnings.warn(
+            f"closed-form planners: C compiler {COMPILER!r} not found; using the "
+            "interpreted (slower) CasADi functions",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    key = cache.make_key(
+        {
+            "kind": _KIND,
+            "dynamics": dynamics_key(dyn),
+            "config": dict(config),
+            "compiled": compile_code,
+            "code": _code_version(tuple(sources)),
+        }
+    )
+    found = cache.get(key)
+    if found is not None:
+        return found
+    with cache.key_lock(key):
+        found = cache.get(key)
+        if found is not None:
+            return found
+        entry = cache.entry(key)
+        if entry is None:
+
+            def build_entry(folder: Path) -> dict[str, Any]:
+                funcs = build()
+                files = store_functions(
+                    funcs, folder, compile=compile_code, compiler=COMPILER, flags=COMPILER_FLAGS
+                )
+                return {
+                    "kind": _KIND,
+                    "robot": dyn.robot.name,
+                    "config": dict(config),
+                    "compiled": compile_code,
+                    "files": files,
+                    "instructions": {f.name(): f.n_instructions() for f in funcs},
+                    "casadi": ca.__version__,
+                }
+
+            entry = cache.publish(key, build_entry)
+        folder, meta = entry
+        found = load_functions(folder, meta["files"])
+        cache.put(key, found)
+    return found
+
+
+def block_function(step: ca.Function, block: int) -> ca.Function:
+    """``block`` steps of ``step: (x, u, p) -> (x_next, y)`` as one Function
+    ``(x0, U, p) -> (X, Y)`` named ``<step>_block<block>`` (a ``mapaccum``: U is (nu, block),
+    ``p`` the same for every step); run it with :func:`scan_blocks`."""
+    acc = step.mapaccum(f"{step.name()}_acc", block)
+    x0 = ca.MX.sym("x0", step.size1_in(0))
+    U = ca.MX.sym("U", step.size1_in(1), block)
+    p = ca.MX.sym("p", step.size1_in(2))
+    X, Y = acc(x0, U, ca.repmat(p, 1, block))
+    name = f"{step.name()}_block{block}"
+    return ca.Function(name, [x0, U, p], [X, Y], ["x0", "U", "p"], ["X", "Y"])
+
+
+def padded_length(n: int, block: int) -> int:
+    """``n`` rounded up to a multiple of ``block``."""
+    return -(-n // block) * block
+
+
+def scan_blocks(
+    fn: ca.Function,
+    x0: np.ndarray,
+    U: np.ndarray,
+    p: np.ndarray,
+    before_block: Callable[[int], None] | None = None,
+    after_block: Callable[[int, np.ndarray], None] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Run a block function ``(x0, U, p) -> (X, Y)`` (a ``mapaccum`` over ``K`` steps)
+    along the rows of ``U``, each block starting from the last state of the one before.
+
+    Parameters
+    ----------
+    fn
+        Inputs ``x0`` (nx,), ``U`` (nu, K), ``p``; outputs ``X`` (nx, K) (the state after
+        each step) and ``Y`` (ny, K).
+    U
+        (n, nu), one row per step, ``n`` a multiple of ``K`` (:func:`padded_length`).
+    before_block, after_block
+        Called as ``before_block(first_row)`` before and ``after_block(first_row, X_rows)``
+        after every block (checks that may raise: a deadline, divergence).
+
+    Returns
+    -------
+    X, Y
+        (n, nx) and (n, ny), one row per step.
+
+    The arrays are handed to the compiled code as buffers (a ``FunctionBuffer``, no
+    conversion): a (K, nu) block of rows in C order is the (nu, K) input in CasADi's
+    column-major order.
+    """
+    K = fn.size2_in(1)
+    n = U.shape[0]
+    U = np.ascontiguousarray(U, dtype=float)
+    p = np.ascontiguousarray(p, dtype=float)
+    x = np.ascontiguousarray(x0, dtype=float)
+    X = np.empty((n, fn.size1_out(0)))
+    Y = np.empty((n, fn.size1_out(1)))
+    buffer, evaluate = fn.buffer()
+    buffer.set_arg(2, memoryview(p))
+    for start in range(0, n, K):
+        if before_block is not None:
+            before_block(start)
+        buffer.set_arg(0, memoryview(x))
+        buffer.set_arg(1, memoryview(U[start : start + K].reshape(-1)))
+        buffer.set_res(0, memoryview(X[start : start + K].reshape(-1)))
+        buffer.set_res(1, memoryview(Y[start : start + K].reshape(-1)))
+        evaluate()
+        if buffer.ret() != 0:
+            raise SolverError(f"{fn.name()}: evaluation failed (return code {buffer.ret()})")
+        x = X[start + K - 1]
+        if after_block is not None:
+            after_block(start, X[start : start + K])
+    return X, Y
