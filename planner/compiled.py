@@ -64,6 +64,12 @@ def _code_version(sources: tuple[str, ...]) -> str:
     return h.hexdigest()[:16]
 
 
+@functools.lru_cache(maxsize=4)
+def _compiler_found(compiler: str) -> bool:
+    """:func:`~problems.trajectory.compile.compiler_available`, looked up once per name."""
+    return compiler_available(compiler)
+
+
 def dynamics_key(dyn: Dynamics) -> dict[str, Any]:
     """What of ``dyn`` enters the compiled code: the robot's numbers with its actuator
     limits left out (they are inputs), and the dynamics' switches."""
@@ -91,7 +97,7 @@ def closed_form_functions(
     ``sources`` names the modules (imported) whose code defines them: a change of their
     files gives a new cache key."""
     cache = cache if cache is not None else default_cache()
-    compile_code = compiler_available(COMPILER)
+    compile_code = _compiler_found(COMPILER)
     if not compile_code:
         warnings.warn(
             f"closed-form planners: C compiler {COMPILER!r} not found; using the "

@@ -88,10 +88,11 @@ class RequestProcessor:
     limits
         Wire size limits.
     serialize_gil_bound
-        Plan the closed-form methods one at a time (a lock; waiting counts against the
-        request's budget). They hold the GIL: two of them on two threads took twice as
-        long each, halving throughput (``benchmarks/service.py``). NLP solves (IPOPT
-        releases the GIL) are not serialised. For thread pools; off in worker processes.
+        Plan methods whose ``holds_gil`` is True one at a time (a lock; waiting counts
+        against the request's budget): two of them on two threads would take twice as
+        long each. No shipped method holds it any more (the closed forms run compiled
+        CasADi code, the NLP runs IPOPT; both release the GIL), so the lock is for
+        methods added later. For thread pools; off in worker processes.
     """
 
     def __init__(

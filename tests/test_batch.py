@@ -153,6 +153,35 @@ def test_local_and_dask_runs_agree(manifest: Path, tmp_path: Path) -> None:
             np.testing.assert_allclose(pa.F, pb.F, rtol=1e-12, atol=1e-9)
 
 
+def test_thread_executor_gives_the_plans_of_direct_calls(manifest: Path, tmp_path: Path) -> None:
+    """Threads of this process: the same records and the plans of direct calls."""
+    jobs = batch.load_manifest(manifest)
+    threads = batch.run_jobs(jobs, tmp_path, workers=2, executor="thread", progress=False)
+    assert threads.backend == "threads:2"
+    _check_results(threads, jobs)
+    for job in jobs:
+        if threads.by_id()[job.id].ok:
+            got = planner.Plan.load(tmp_path / f"{job.file_stem}.npz")
+            np.testing.assert_array_equal(got.F, _plan_direct(job.request).F)
+    with pytest.raises(InvalidRequestError, match="executor"):
+        batch.run_jobs(jobs, tmp_path / "x", executor="fork", progress=False)
+
+
+def test_cli_picks_threads_for_closed_form_batches_only() -> None:
+    default = {"robot": "paper-uvms", "task": "square"}  # the default method: udmp-closed-form
+    closed = batch.jobs_from_requests([{**default, "method": "pseudoinverse"}, default])
+    assert batch_cli._executor("auto", closed) == "thread"
+    for other in ("udmp-nlp", "magic"):
+        mixed = batch.jobs_from_requests(
+            [
+                {"robot": "paper-uvms", "task": "square", "method": m}
+                for m in ("pseudoinverse", other)
+            ]
+        )
+        assert batch_cli._executor("auto", mixed) == "process"
+    assert batch_cli._executor("process", closed) == "process"
+
+
 def test_dead_worker_is_recorded_and_the_rest_complete(tmp_path: Path) -> None:
     requests = [
         {

@@ -1,4 +1,4 @@
-"""Offline batch planning: many plan requests, a local process pool or a Dask cluster.
+"""Offline batch planning: many plan requests, local processes or threads, or Dask.
 
 >>> from planner import batch
 >>> jobs = batch.load_manifest("examples/batch_manifest.toml")      # doctest: +SKIP
@@ -12,6 +12,10 @@ Execution
   (``BrokenProcessPool``) the suspects are known: the pool is restarted, the suspects
   are re-run one at a time, and a job that kills its worker when running alone is
   recorded as failed (code ``worker_died``); the other jobs complete.
+* ``executor="thread"``: ``workers`` threads of this process (no start-up, no crash
+  isolation), for closed-form plans: tens of milliseconds each, spent in compiled CasADi
+  code that releases the GIL (:mod:`~planner.batch.thread_pool`). ``uvms-plan batch``
+  picks it when every job is a closed-form plan (``--executor auto``).
 * ``dask="local:N"``: a ``dask.distributed.LocalCluster`` of N single-threaded worker
   processes listening on 127.0.0.1 only; ``dask="tcp://host:8786"``: an existing
   scheduler. Both submit the same job function with ``retries=2`` (re-runs of a task
@@ -26,7 +30,8 @@ worker, so a bad request is one failed job, not a failed batch).
 
 Modules: :mod:`~planner.batch.manifest` (manifests, sweeps, job ids),
 :mod:`~planner.batch.worker` (the job function), :mod:`~planner.batch.run` (``run_jobs``),
-:mod:`~planner.batch.local_pool` and :mod:`~planner.batch.dask_cluster` (backends),
+:mod:`~planner.batch.local_pool`, :mod:`~planner.batch.thread_pool` and
+:mod:`~planner.batch.dask_cluster` (backends),
 :mod:`~planner.batch.results` (records, the results folder),
 :mod:`~planner.batch.fault_pairs` (the built-in ``fault-pairs`` sweep).
 

@@ -1,4 +1,4 @@
-"""``run_jobs``: run a batch on the local pool or Dask, write the results folder."""
+"""``run_jobs``: run a batch on local processes or threads or Dask, write the results folder."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from planner.batch.local_pool import JobFunction, run_local
 from planner.batch.manifest import BatchJob
 from planner.batch.progress import Progress
 from planner.batch.results import BatchResult, JobRecord, ResultsFolder, valid_results
+from planner.batch.thread_pool import run_threads
 from planner.batch.worker import plan_job
 
 __all__ = ["run_jobs"]
@@ -24,6 +25,7 @@ def run_jobs(
     out_dir: str | os.PathLike,
     *,
     workers: int | None = None,
+    executor: str = "process",
     dask: str | None = None,
     resume: bool = False,
     max_jobs: int | None = None,
@@ -40,7 +42,11 @@ def run_jobs(
     out_dir
         Results folder (created).
     workers
-        Local worker processes (default ``min(2, os.cpu_count())``); ignored with ``dask``.
+        Local workers (default ``min(2, os.cpu_count())``); ignored with ``dask``.
+    executor
+        ``"process"`` (a ``spawn`` process pool, crash-isolated) or ``"thread"`` (threads
+        in this process: no start-up, for closed-form plans; see
+        :mod:`planner.batch.thread_pool`); ignored with ``dask``.
     dask
         ``"local:N"`` (a loopback LocalCluster of N workers) or a scheduler address
         ``"tcp://host:8786"``; None for the local pool.
@@ -66,6 +72,10 @@ def run_jobs(
         raise InvalidRequestError(
             f"workers: must be an integer >= 1, got {workers!r}", field="workers"
         )
+    if executor not in ("process", "thread"):
+        raise InvalidRequestError(
+            f"executor: must be 'process' or 'thread', got {executor!r}", field="executor"
+        )
     if max_jobs is not None and (not isinstance(max_jobs, int) or max_jobs < 0):
         raise InvalidRequestError(
             f"max_jobs: must be an integer >= 0, got {max_jobs!r}", field="max_jobs"
@@ -86,14 +96,16 @@ def run_jobs(
 
     try:
         if todo:
-            if dask is None:
+            if dask is None and executor == "thread":
+                run_threads(todo, workers, job_function, on_done)
+            elif dask is None:
                 run_local(todo, workers, job_function, on_done)
             else:
                 run_dask(todo, dask, job_function, on_done)
     finally:
         results.close()
     if dask is None:
-        backend = f"local:{workers}"
+        backend = f"local:{workers}" if executor == "process" else f"threads:{workers}"
     elif dask.startswith("local:"):
         backend = f"dask-{dask}"
     else:

@@ -11,6 +11,9 @@ from models.errors import UVMSPlannerError
 from planner.batch import fault_pairs
 from planner.batch.manifest import load_manifest
 from planner.batch.run import run_jobs
+from planner.methods.registry import get_method, method_names
+from planner.requests import PlanRequest
+from planner.requests.options import ClosedFormOptions
 
 __all__ = ["HELP", "add_arguments", "run"]
 
@@ -26,7 +29,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("-o", "--out", required=True, help="results folder")
     parser.add_argument(
-        "--workers", type=int, default=None, help="local worker processes (default: min(2, CPUs))"
+        "--workers", type=int, default=None, help="local workers (default: min(2, CPUs))"
+    )
+    parser.add_argument(
+        "--executor",
+        choices=("auto", "process", "thread"),
+        default="auto",
+        help="local workers as processes or as threads of this process; auto (default): "
+        "threads when every job is a closed-form plan (tens of ms, no process start-up)",
     )
     parser.add_argument(
         "--dask",
@@ -55,6 +65,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _executor(choice: str, jobs: list) -> str:
+    """``choice``, or for ``auto``: threads when every job's method is a closed form (its
+    options are :class:`~planner.requests.ClosedFormOptions`), else processes."""
+    if choice != "auto":
+        return choice
+    default = PlanRequest.model_fields["method"].default
+    names = method_names()
+
+    def closed_form(method: object) -> bool:  # a bad request is a failed job, decided later
+        known = isinstance(method, str) and method in names
+        return known and issubclass(get_method(method).options_type, ClosedFormOptions)
+
+    closed = all(closed_form(job.request.get("method", default)) for job in jobs)
+    return "thread" if closed else "process"
+
+
 def run(args: argparse.Namespace) -> int:
     """Handler of ``uvms-plan batch``; returns the exit code.
 
@@ -74,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
             jobs,
             args.out,
             workers=args.workers,
+            executor=_executor(args.executor, jobs),
             dask=args.dask,
             resume=args.resume,
             max_jobs=args.max_jobs,

@@ -25,6 +25,7 @@ class Pseudoinverse(PlanningMethod):
     name = "pseudoinverse"
     description = "conventional: straight segments with parabolic blends, Moore-Penrose"
     options_type = PseudoinverseOptions
+    holds_gil = False  # compiled CasADi calls release the GIL (benchmarks/closed_form.py)
 
     def plan(self, ctx: PlanningContext, options: PseudoinverseOptions) -> MethodResult:
         task = ctx.task

@@ -23,6 +23,7 @@ class UDMPClosedForm(PlanningMethod):
     name = "udmp-closed-form"
     description = "paper's UDMP: Fourier split, weighted pseudoinverses, drag gradient"
     options_type = UDMPClosedFormOptions
+    holds_gil = False  # compiled CasADi calls release the GIL (benchmarks/closed_form.py)
 
     def plan(self, ctx: PlanningContext, options: UDMPClosedFormOptions) -> MethodResult:
         w1, w2, winv_all, modal = udmp_weights(ctx.robot, ctx.dynamics, options, ctx.q0)

@@ -1,0 +1,58 @@
+"""The compiled closed forms: cache entries, the interpreted fallback, and the checks kept
+inside the integration loop (deadline, divergence)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import planner
+import planner.compiled as compiled
+from models.errors import PlanningTimeout, SolverError
+from problems.trajectory.cache import default_cache
+from problems.trajectory.compile import compiler_available
+
+TASK = {"name": "square", "params": {"harmonics": 8, "dt": 0.1}}
+
+
+@pytest.mark.skipif(not compiler_available(compiled.COMPILER), reason="no C compiler")
+def test_plans_use_compiled_libraries_published_in_the_solver_cache(paper_robot, paper_dyn):
+    planner.plan(paper_robot, TASK, method="udmp-closed-form", dynamics=paper_dyn)
+    ours = [e for e in default_cache().entries() if e.get("kind") == "closed-form/functions"]
+    assert ours and all(e["compiled"] for e in ours)
+    files = {name for e in ours for name in e["files"].values()}
+    assert any(f.startswith("closed_form_step_2_drag_ne_block") for f in files)
+    assert "feedforward_block64.so" in files
+
+
+def test_without_a_compiler_the_interpreted_functions_give_the_same_plan(
+    paper_robot, paper_dyn, monkeypatch
+):
+    """Same expressions, run by CasADi's virtual machine: same plan to rounding."""
+    ref = planner.plan(paper_robot, TASK, method="pseudoinverse", dynamics=paper_dyn)
+    monkeypatch.setattr(compiled, "COMPILER", "no-such-compiler-uvms")
+    with pytest.warns(RuntimeWarning, match="C compiler 'no-such-compiler-uvms' not found"):
+        p = planner.plan(paper_robot, TASK, method="pseudoinverse", dynamics=paper_dyn)
+    for key in ("q", "w", "w_dot", "F"):
+        a, b = getattr(p, key), getattr(ref, key)
+        assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(b).max()), key
+
+
+def test_divergence_is_a_solver_error_naming_the_time(paper_robot, paper_dyn):
+    """An explicit Euler step of 0.1 s against a 1e4 1/s feedback gain blows up."""
+    # the interpreted implementation (benchmarks/closed_form.py) stopped at the same step
+    with pytest.raises(SolverError, match=r"closed-form resolution diverged at t = 1\.000 s"):
+        planner.plan(
+            paper_robot,
+            TASK,
+            method="pseudoinverse",
+            options={"kd": 9999.0, "substeps": 1},
+            dynamics=paper_dyn,
+        )
+
+
+def test_the_deadline_is_checked_inside_the_resolution(paper_robot, paper_dyn):
+    with pytest.raises(PlanningTimeout, match=r"in the closed-form resolution at t = 0\.000 s"):
+        planner.plan(
+            paper_robot, TASK, method="pseudoinverse", dynamics=paper_dyn, time_budget=1e-9
+        )
