@@ -267,16 +267,11 @@ def plan_case(case: dict[str, Any], dynamics: dict[str, Any]) -> planner.Plan:
     if name not in dynamics:
         dynamics[name] = models.Dynamics(models.load_robot(name))
     dyn = dynamics[name]
-    return planner.plan(
-        dyn.robot,
-        case["task"],
-        method=case["method"],
-        faults=[tuple(f) for f in case.get("faults", ())],
-        options=case.get("options"),
-        start_state=case.get("start_state"),
-        actuator_limits=case.get("actuator_limits"),
-        dynamics=dyn,
-    )
+    kwargs = {
+        k: case[k] for k in ("method", "options", "start_state", "actuator_limits") if k in case
+    }
+    faults = [tuple(f) for f in case.get("faults", ())]
+    return planner.plan(dyn.robot, case["task"], faults=faults, dynamics=dyn, **kwargs)
 
 
 def rows(n_nodes: int) -> np.ndarray:

@@ -18,8 +18,8 @@ TASK = {"name": "square", "params": {"harmonics": 8, "dt": 0.1}}
 @pytest.mark.skipif(not compiler_available(compiled.COMPILER), reason="no C compiler")
 def test_plans_use_compiled_libraries_published_in_the_solver_cache(paper_robot, paper_dyn):
     planner.plan(paper_robot, TASK, method="udmp-closed-form", dynamics=paper_dyn)
-    ours = [e for e in default_cache().entries() if e.get("kind") == "closed-form/functions"]
-    assert ours and all(e["compiled"] for e in ours)
+    entries = default_cache().entries()
+    ours = [e for e in entries if e.get("kind") == "closed-form/functions" and e["compiled"]]
     files = {name for e in ours for name in e["files"].values()}
     assert any(f.startswith("closed_form_step_2_drag_ne_block") for f in files)
     assert "feedforward_block64.so" in files

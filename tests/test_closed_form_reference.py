@@ -60,16 +60,11 @@ def _rows(n_nodes: int) -> np.ndarray:
 @pytest.mark.parametrize("case", _cases(), ids=lambda c: c["id"])
 def test_plan_matches_the_frozen_reference(case, frozen, dynamics):
     dyn = dynamics[case.get("robot", "paper-uvms")]
-    p = planner.plan(
-        dyn.robot,
-        case["task"],
-        method=case["method"],
-        faults=[tuple(f) for f in case.get("faults", ())],
-        options=case.get("options"),
-        start_state=case.get("start_state"),
-        actuator_limits=case.get("actuator_limits"),
-        dynamics=dyn,
-    )
+    kwargs = {
+        k: case[k] for k in ("method", "options", "start_state", "actuator_limits") if k in case
+    }
+    faults = [tuple(f) for f in case.get("faults", ())]
+    p = planner.plan(dyn.robot, case["task"], faults=faults, dynamics=dyn, **kwargs)
     cid = case["id"]
     assert len(p.t) == int(frozen[f"{cid}/n_nodes"])
     idx = _rows(len(p.t))

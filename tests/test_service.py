@@ -452,9 +452,10 @@ def test_request_over_its_time_budget_is_timed_out(client):
 def test_closed_form_plans_wait_for_each_other_within_their_budget(monkeypatch):
     """Thread pools plan GIL-bound methods one at a time; the wait counts as budget.
 
-    The closed forms now release the GIL (compiled), so no shipped method holds it: the
-    method is marked GIL-bound here to exercise the lock."""
-    monkeypatch.setattr(type(planner.get_method("udmp-closed-form")), "holds_gil", True)
+    The closed forms now release the GIL (compiled), so no shipped method holds it: they
+    are marked GIL-bound here to exercise the lock."""
+    for name in ("pseudoinverse", "udmp-closed-form"):
+        monkeypatch.setattr(type(planner.get_method(name)), "holds_gil", True)
     proc = RequestProcessor(serialize_gil_bound=True)
     task = {"waypoints": {"t": [0.0, 2.0], "p": [[0, 0, 0], [0.5, 0, 0]], "dt": 0.2}}
     body = _req(task=task, allowed_planning_time=0.5)  # plans in ~0.03 s

@@ -6,6 +6,8 @@ exists in SX, so :func:`weighted_pseudoinverse_sx` factorises with a fixed numbe
 one-sided Jacobi sweeps, which gives the singular values to full relative accuracy and
 therefore the same rank decisions as the numpy version (``sigma_i <= rcond * sigma_max``
 treated as zero) and the same damped least squares ``sigma / (sigma^2 + damping^2)``.
+Rows with disjoint supports (a numeric ``A`` with structural zeros, such as an allocation
+matrix ``[[T, 0], [0, I]]``) are factorised block by block.
 
 Symbols: ``A`` (m, p), ``S = W^{-1/2}`` (diagonal), ``AS = A S``; the Jacobi rotations
 ``Q`` (m, m, orthogonal) make the rows of ``R = Q AS`` orthogonal, so
@@ -20,18 +22,35 @@ import numpy as np
 from problems.allocation.closed_form import DEFAULT_RCOND
 
 __all__ = [
-    "JACOBI_SWEEPS",
     "damped_pseudoinverse_sx",
+    "jacobi_sweeps",
     "saturation_weights_sx",
     "weighted_pseudoinverse_sx",
 ]
 
-#: One-sided Jacobi sweeps. The rotations converge quadratically; on dense random
-#: matrices up to 9 x 11 (rank-deficient and with clustered singular values) 7 sweeps
-#: reach machine precision (tests/test_allocation_symbolic.py), 10 leave a margin.
-JACOBI_SWEEPS = 10
+def jacobi_sweeps(rows: int) -> int:
+    """One-sided Jacobi sweeps for a block of ``rows`` coupled rows. The rotations converge
+    quadratically; on dense random matrices (rank-deficient ones and ones with clustered
+    singular values included) machine precision took 5 sweeps for 3 x 9, 6 for 6 x 8 and
+    7 for 9 x 11 (``tests/test_allocation_symbolic.py``); these counts leave a margin."""
+    return 6 if rows <= 3 else 8 if rows <= 6 else 10
+
 
 Scalar = ca.SX | float
+
+
+def _coupled_blocks(rows: list[ca.SX]) -> list[list[int]]:
+    """Row indices grouped by shared structurally nonzero columns (rotations never mix
+    two groups, so each is factorised on its own)."""
+    support = [{k for k in range(r.numel()) if not r[k].is_zero()} for r in rows]
+    blocks: list[tuple[list[int], set[int]]] = []
+    for i, cols in enumerate(support):
+        joined = [b for b in blocks if b[1] & cols]
+        for b in joined:
+            blocks.remove(b)
+        idx = sorted([i, *(j for b in joined for j in b[0])])
+        blocks.append((idx, cols.union(*(b[1] for b in joined))))
+    return sorted(b[0] for b in blocks)
 
 
 def _rotate(rows: list[ca.SX], Q: list[ca.SX], i: int, j: int) -> None:
@@ -57,7 +76,7 @@ def weighted_pseudoinverse_sx(
     damping: Scalar = 0.0,
     *,
     rcond: float = DEFAULT_RCOND,
-    sweeps: int = JACOBI_SWEEPS,
+    sweeps: int | None = None,
 ) -> ca.SX:
     """``A_W^+ = S (A S)^+`` as an SX expression (p, m), like
     :func:`problems.allocation.closed_form.weighted_pseudoinverse`.
@@ -75,17 +94,19 @@ def weighted_pseudoinverse_sx(
     rcond
         Relative singular-value cut-off of the truncated pseudoinverse.
     sweeps
-        Jacobi sweeps over every pair of rows.
+        Jacobi sweeps over every pair of coupled rows (default :func:`jacobi_sweeps` of
+        each block of rows that share columns).
     """
     A = ca.SX(A)
     m, p = A.shape
     S = ca.sqrt(ca.vec(W_inv)).T  # (1, p)
     rows = [A[i, :] * S for i in range(m)]
     Q = [ca.SX(ca.DM.eye(m)[i, :]) for i in range(m)]
-    for _ in range(sweeps):
-        for i in range(m):
-            for j in range(i + 1, m):
-                _rotate(rows, Q, i, j)
+    for block in _coupled_blocks(rows):
+        for _ in range(sweeps or jacobi_sweeps(len(block))):
+            for a, i in enumerate(block):
+                for j in block[a + 1 :]:
+                    _rotate(rows, Q, i, j)
     s2 = [ca.dot(r, r) for r in rows]
     s = [ca.sqrt(x) for x in s2]
     s_max = s[0]
