@@ -28,6 +28,7 @@ __all__ = [
     "weighted_pseudoinverse_sx",
 ]
 
+
 def jacobi_sweeps(rows: int) -> int:
     """One-sided Jacobi sweeps for a block of ``rows`` coupled rows. The rotations converge
     quadratically; on dense random matrices (rank-deficient ones and ones with clustered
