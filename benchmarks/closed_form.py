@@ -338,22 +338,28 @@ def sensitivity(case_id: str) -> dict[str, Any]:
 
 
 def _parallel(run: Callable[[], None], repeat: int) -> dict[str, float]:
-    """Median wall time of ``run()`` alone and of two ``run()`` on two threads at once."""
-    one, two = [], []
+    """``run()`` alone and two ``run()`` on two threads at once, back to back ``repeat``
+    times: the median ratio of the wall times (1: in parallel, 2: one after the other,
+    from the GIL or from no free core) and the process CPU time per wall second of the
+    two-thread runs (cores in use: 2 in parallel on free cores, 1 serialised)."""
+    ratios, cores = [], []
     for _ in range(repeat):
         t0 = time.perf_counter()
         run()
-        one.append(time.perf_counter() - t0)
+        one = time.perf_counter() - t0
         threads = [threading.Thread(target=run) for _ in range(2)]
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         for th in threads:
             th.start()
         for th in threads:
             th.join()
-        two.append(time.perf_counter() - t0)
-    m1, m2 = statistics.median(one), statistics.median(two)
-    # 1.0: the two ran in parallel; 2.0: one after the other (the GIL, or no free core)
-    return {"one_s": m1, "two_threads_s": m2, "ratio_two_threads_over_one": m2 / m1}
+        two = time.perf_counter() - t0
+        ratios.append(two / one)
+        cores.append((time.process_time() - c0) / two)
+    return {
+        "ratio_two_threads_over_one": statistics.median(ratios),
+        "cores_in_use_two_threads": statistics.median(cores),
+    }
 
 
 def _control() -> None:
@@ -429,17 +435,23 @@ def main() -> None:
             "relative_difference": diff[name],
         }
     ramp = cases["ramped-square/udmp-closed-form"]
+
+    def plans(case: dict[str, Any], n: int) -> Callable[[], None]:
+        return lambda: [plan_case(case, dyn) for _ in range(n)]
+
     out["block_steps"] = {}  # steps per compiled call
     for block in (int(b) for b in args.blocks.split(",")):
         with mock.patch.object(_step_module, "BLOCK_STEPS", block):
             plan_case(ramp, dyn)  # compile or load
             out["block_steps"][str(block)] = _timed(lambda: plan_case(ramp, dyn), args.repeat)
-    out["threads"] = {
+    pi = cases["ramped-square/pseudoinverse"]
+    out["threads"] = {  # ramped square, 10 plans per thread after, 1 before
         "control_native_gil_released": _parallel(_control, args.threads_repeat),
-        "after": _parallel(lambda: plan_case(ramp, dyn), args.threads_repeat),
+        "after_udmp": _parallel(plans(ramp, 10), args.threads_repeat),
+        "after_pseudoinverse": _parallel(plans(pi, 10), args.threads_repeat),
     }
     with before():  # the patch is process-wide: both threads run the interpreted code
-        out["threads"]["before"] = _parallel(lambda: plan_case(ramp, dyn), args.threads_repeat)
+        out["threads"]["before_udmp"] = _parallel(plans(ramp, 1), args.threads_repeat)
     print(json.dumps(out, indent=2))
 
 

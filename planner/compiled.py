@@ -10,14 +10,18 @@ from its actuator limits (those are inputs), the dynamics' switches, the configu
 the source version. A second plan of the same configuration finds the loaded Functions in
 memory; a second process loads the shared libraries from disk. Without a C compiler the
 serialised (interpreted, slower) Functions are stored instead, with a one-line warning.
+In memory the loaded Functions are kept per :class:`~models.Dynamics` object (the cache's
+LRU), so a plan finds them without hashing the robot again.
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
+import json
 import sys
 import warnings
+import weakref
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -92,12 +96,20 @@ def closed_form_functions(
     cache: SolverCache | None = None,
 ) -> dict[str, ca.Function]:
     """The Functions ``build()`` makes for ``dyn`` and ``config`` (JSON-able), by name:
-    from memory, from disk, or built, compiled and published now.
+    from memory (for this ``dyn`` object), from disk (for its content), or built, compiled
+    and published now.
 
     ``sources`` names the modules (imported) whose code defines them: a change of their
     files gives a new cache key."""
     cache = cache if cache is not None else default_cache()
     compile_code = _compiler_found(COMPILER)
+    # In memory by the Dynamics object (a weak reference guards against a reused id): the
+    # content key below costs a robot fingerprint, a few hundred microseconds.
+    config = dict(config)
+    fast = json.dumps([_KIND, id(dyn), config, compile_code, list(sources)], sort_keys=True)
+    held = cache.get(fast)
+    if held is not None and held[0]() is dyn:
+        return held[1]
     if not compile_code:
         warnings.warn(
             f"closed-form planners: C compiler {COMPILER!r} not found; using the "
@@ -109,18 +121,12 @@ def closed_form_functions(
         {
             "kind": _KIND,
             "dynamics": dynamics_key(dyn),
-            "config": dict(config),
+            "config": config,
             "compiled": compile_code,
             "code": _code_version(tuple(sources)),
         }
     )
-    found = cache.get(key)
-    if found is not None:
-        return found
     with cache.key_lock(key):
-        found = cache.get(key)
-        if found is not None:
-            return found
         entry = cache.entry(key)
         if entry is None:
 
@@ -132,17 +138,16 @@ def closed_form_functions(
                 return {
                     "kind": _KIND,
                     "robot": dyn.robot.name,
-                    "config": dict(config),
+                    "config": config,
                     "compiled": compile_code,
                     "files": files,
-                    "instructions": {f.name(): f.n_instructions() for f in funcs},
                     "casadi": ca.__version__,
                 }
 
             entry = cache.publish(key, build_entry)
         folder, meta = entry
         found = load_functions(folder, meta["files"])
-        cache.put(key, found)
+    cache.put(fast, (weakref.ref(dyn), found))
     return found
 
 

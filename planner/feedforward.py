@@ -105,5 +105,5 @@ def feedforward_forces(
     limits = robot.actuator_limits
     P = np.r_[limits[:, 0], limits[:, 1], float(saturation)]
     _, Y = scan_blocks(fn, np.r_[np.ones(na), np.zeros(na)], U, P)
-    F, unmet, tau = Y[:N, :na], Y[:N, na : na + nd], Y[:N, na + nd :]
+    F, unmet, tau = Y[:N, :na].copy(), Y[:N, na : na + nd].copy(), Y[:N, na + nd :].copy()
     return Feedforward(F=F, tau=tau, masks=masks, unmet=unmet, unmet_max=float(np.abs(unmet).max()))

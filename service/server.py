@@ -25,10 +25,10 @@ Two pools (``executor=``):
     A :class:`~concurrent.futures.ThreadPoolExecutor`. IPOPT (``udmp-nlp``) releases the
     GIL while it solves, so the service does not serialise NLP solves (measured: two
     concurrent NLP solves on threads still take about twice one, serialised below IPOPT;
-    use ``"process"`` for NLP throughput); the closed-form methods are
-    numpy/CasADi calls on small arrays that hold the GIL: two of them on two threads
-    halved the throughput (``benchmarks/service.py``), so they are planned one at a time
-    (a lock; the wait counts against the budget) while other work proceeds.
+    use ``"process"`` for NLP throughput); the closed-form methods run compiled CasADi
+    code that releases the GIL (``benchmarks/closed_form.py``), so they are not
+    serialised either. Methods whose ``holds_gil`` is True are planned one at a time (a
+    lock; the wait counts against the budget) while other work proceeds.
 ``"process"``
     A :class:`~concurrent.futures.ProcessPoolExecutor` (spawned processes, each with its
     own caches): true parallelism for every method, at ~1-2 s of start-up per worker and

@@ -21,13 +21,20 @@ Robustness (documented departures):
 
 * Closed-loop inverse kinematics: a task-space feedback ``K_p e + K_d e'`` is added to
   the demand so that integration drift does not accumulate.
-* Weighted pseudoinverses are truncated-SVD (``problems.weighted_pseudoinverse``): with
+* Weighted pseudoinverses are damped least squares (``damping``), or truncated SVDs with
+  ``damping = 0`` (``problems.allocation.symbolic``, the SX form of
+  ``problems.weighted_pseudoinverse``): with
   ``W_2`` only the arm moves, and the paper's planar arm cannot move the end-effector
   sideways. The part of a band that its level cannot produce is routed to the next
   level (band 2 -> ``W_1`` -> all coordinates with ``diag(h)``) when
   ``route_residual=True`` (default), else it is dropped and shows up as task error.
 * Acceleration-level resolution lets null-space velocities drift; each band's
   null-space velocity is damped by ``-k_null q_dot_i``.
+
+The integration runs as compiled code (:mod:`planner.methods._closed_form_step`: one
+CasADi Function per configuration, a block of steps per call, numbers only); this module
+prepares its inputs, keeps the deadline and divergence checks between blocks, and turns
+the result into quasi-velocities and feedforward forces.
 """
 
 from __future__ import annotations
