@@ -25,13 +25,13 @@ TOL = {"frozen_plan": 1e-9}
 #: Cases whose frozen plan is decided by rounding, with the measured reason: a 1e-15
 #: relative perturbation of every pseudoinverse in the *frozen* (interpreted)
 #: implementation moves its own plan by the amount given, so no reimplementation can
-#: meet 1e-9 there (``python benchmarks/closed_form.py`` prints the differences).
+#: meet 1e-9 there (``python benchmarks/closed_form.py --sensitivity`` measures both).
 TOL_ROUNDING = {
     # undamped, W_2 on the arm's rank-2 Jacobian: q moves 1.6e-6 (measured 6e-8 here)
     "ramp-udmp-undamped": {"q": 1e-5, "w": 1e-5, "w_dot": 1e-5, "F": 1e-5},
     # hovering between the ODIN moves the four vertical thrusters carry equal forces, and
     # eq. (35) decides approaching / departing from |dH/dF| values that differ by 1e-18:
-    # F moves 1.9e-4 (relative) in odin-udmp; measured 1.9e-4 here for odin-pi
+    # F moves 1.9e-4 (relative) in odin-udmp; measured 1.9e-4 here for both
     "odin-pi": {"F": 1e-3},
     "odin-udmp": {"F": 1e-3},
 }
