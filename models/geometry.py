@@ -48,7 +48,7 @@ Samples along a segment check the clearance at those points; between two samples
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -62,6 +62,7 @@ from models.spatial import axis_rotation, rpy_matrix
 __all__ = [
     "DEFAULT_CLEARANCE",
     "DEFAULT_SLOTS",
+    "REPORT_BLOCK",
     "CollisionModel",
     "EnvironmentLayout",
     "HullShape",
@@ -82,6 +83,9 @@ _EPS = 1e-12
 MOUNT_ALLOWANCE = 0.2
 #: Clearance [m] kept when an environment gives none.
 DEFAULT_CLEARANCE = 0.05
+#: Samples per evaluation of :meth:`CollisionModel.report` (~0.05 ms each on paper-uvms:
+#: a deadline check between blocks every ~0.1 s).
+REPORT_BLOCK = 2048
 #: Default obstacle slots (spheres, capsules, boxes) of an environment vector.
 DEFAULT_SLOTS = {"spheres": 4, "capsules": 2, "boxes": 2}
 
@@ -481,10 +485,25 @@ class CollisionModel:
             fn.map(q.shape[0])(q.T, np.repeat(np.asarray(env)[:, None], q.shape[0], 1))
         ).T
 
-    def report(self, t: np.ndarray, q: np.ndarray, env: np.ndarray) -> list[dict[str, Any]]:
+    def report(
+        self,
+        t: np.ndarray,
+        q: np.ndarray,
+        env: np.ndarray,
+        between_blocks: Callable[[], None] | None = None,
+    ) -> list[dict[str, Any]]:
         """Per checked pair (fine samples): ``{"pair", "min_clearance" [m], "time" [s]}``
-        of its smallest clearance over the trajectory, worst first."""
-        d = self.clearance(q, env, fine=True)  # (K, rows)
+        of its smallest clearance over the trajectory, worst first.
+
+        The samples are evaluated in blocks of :data:`REPORT_BLOCK`; ``between_blocks()``
+        is called before each (a deadline check: it may raise)."""
+        q = np.asarray(q, dtype=float)
+        parts = []
+        for start in range(0, q.shape[0], REPORT_BLOCK):
+            if between_blocks is not None:
+                between_blocks()
+            parts.append(self.clearance(q[start : start + REPORT_BLOCK], env, fine=True))
+        d = np.vstack(parts) if parts else np.zeros((0, len(self.fine_names)))  # (K, rows)
         out: dict[str, dict[str, Any]] = {}
         for j, name in enumerate(self.fine_names):
             k = int(np.argmin(d[:, j]))

@@ -42,7 +42,14 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
         metrics = _metrics(ctx, result, ee, ee_ref, ee_raw)
     _require_finite(method, {"ee": ee, "ee_ref": ee_ref, "ee_raw": ee_raw})
     _require_finite(method, {f"metrics.{k}": v for k, v in _numbers(metrics)})
-    violations, safety = plan_violations(robot, t, result.q, result.F, ctx.environment)
+    violations, safety = plan_violations(
+        robot,
+        t,
+        result.q,
+        result.F,
+        ctx.environment,
+        lambda: ctx.deadline.check("checking the plan for collisions"),
+    )
     metrics.update(safety)
     stats = dict(result.stats)
     if "status" in stats and stats["status"] != "ok":

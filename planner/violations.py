@@ -9,6 +9,9 @@ of :class:`models.geometry.CollisionModel` at many points per link.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -28,6 +31,32 @@ JOINT_TOL = 1e-9
 CLEARANCE_TOL = 1e-4
 #: Points per link axis of the collision check.
 CHECK_SAMPLES = 21
+#: Checking models kept in memory (one per robot geometry and obstacle layout).
+_MODEL_CACHE_SIZE = 32
+
+_models: OrderedDict[tuple[Any, ...], CollisionModel] = OrderedDict()
+_models_lock = threading.Lock()
+
+
+def checking_model(robot: Robot, layout: EnvironmentLayout, seabed: bool) -> CollisionModel:
+    """The :class:`CollisionModel` that checks plans of ``robot`` in ``layout`` (built once
+    per robot geometry and layout: assembling its CasADi Functions takes ~50 ms, checking
+    a plan ~10 ms)."""
+    names = (robot.name, tuple(j.name for j in robot.joints))  # they label the pairs
+    key = (robot.fingerprint(actuator_limits=False), names, layout, seabed)
+    with _models_lock:
+        model = _models.get(key)
+        if model is not None:
+            _models.move_to_end(key)
+            return model
+    model = CollisionModel(
+        robot, samples=2, layout=layout, fine_samples=CHECK_SAMPLES, seabed=seabed
+    )
+    with _models_lock:
+        _models[key] = model
+        while len(_models) > _MODEL_CACHE_SIZE:
+            _models.popitem(last=False)
+    return model
 
 
 def _thrust(robot: Robot, t: np.ndarray, F: np.ndarray) -> list[dict[str, Any]]:
@@ -78,21 +107,20 @@ def _joints(robot: Robot, t: np.ndarray, q: np.ndarray) -> list[dict[str, Any]]:
 
 
 def clearance_report(
-    robot: Robot, t: np.ndarray, q: np.ndarray, environment: Environment
+    robot: Robot,
+    t: np.ndarray,
+    q: np.ndarray,
+    environment: Environment,
+    between_blocks: Callable[[], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Per checked pair, its smallest clearance [m] over the trajectory and when, worst
-    first (:meth:`models.geometry.CollisionModel.report`)."""
+    first (:meth:`models.geometry.CollisionModel.report`; ``between_blocks`` is called
+    between blocks of samples, e.g. a deadline check)."""
     counts = environment.counts()
     layout = EnvironmentLayout(counts["sphere"], counts["capsule"], counts["box"])
-    model = CollisionModel(
-        robot,
-        samples=2,
-        layout=layout,
-        fine_samples=CHECK_SAMPLES,
-        seabed=environment.seabed is not None,
-    )
+    model = checking_model(robot, layout, environment.seabed is not None)
     env = layout.encode(environment.as_dict(), environment.clearance)
-    return model.report(t, q, env)
+    return model.report(t, q, env, between_blocks)
 
 
 def plan_violations(
@@ -101,6 +129,7 @@ def plan_violations(
     q: np.ndarray,
     F: np.ndarray,
     environment: Environment,
+    between_blocks: Callable[[], None] | None = None,
 ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """``(violations, metrics)`` of a plan.
 
@@ -110,6 +139,8 @@ def plan_violations(
         The plan's grid (N+1,) [s], coordinates (N+1, 6+n), forces (N, p) on the intervals.
     environment
         What the hull and links must keep clear of (and their clearance).
+    between_blocks
+        Called between blocks of the collision check (a deadline check; it may raise).
 
     Returns
     -------
@@ -123,7 +154,7 @@ def plan_violations(
         smallest yaw).
     """
     found = _thrust(robot, t, F) + _joints(robot, t, q)
-    report = clearance_report(robot, t, q, environment)
+    report = clearance_report(robot, t, q, environment, between_blocks)
     for row in report:
         if row["min_clearance"] < -CLEARANCE_TOL:
             found.append(

@@ -13,16 +13,15 @@ server: queueing time is part of it. The rest is passed to the planner as its bu
 request whose budget is spent before planning starts, or whose plan comes back after it,
 is answered ``timed_out``.
 
-A closed-form request whose grid cannot be integrated in the time left is refused up
-front (``timed_out``, "refused: ..."), from a cost model measured on the 2-core
-reference machine (``paper-uvms`` and ``odin``, both closed-form methods, ``dt`` 0.5 to
-0.01 s): 220-560 us per integration step (``duration / dt x substeps`` steps) and
-95-210 us per grid interval for the feedforward allocation that follows. The model uses
-:data:`CLOSED_FORM_STEP_TIME` and :data:`CLOSED_FORM_INTERVAL_TIME`, half the fastest
-figures, so a request is refused only when it could not be planned in time even on a
-machine twice as fast; the rest is stopped by the deadline the resolution checks every 64
-steps. The estimated allocation time is kept back from the resolution's deadline so that
-a resolution finishing just in time still leaves room for the allocation.
+A request that cannot be planned in the time left is refused up front (``timed_out``,
+"refused: ..."): each method states a lower bound of its cost
+(:meth:`planner.methods.base.PlanningMethod.cost`; the closed forms' model is measured
+on the 2-core reference machine and halved, see :mod:`planner.methods._closed_form`), so
+a request is refused only when it could not be planned in time even on a machine twice
+as fast; the rest is stopped by the deadline, which the closed-form resolution checks
+every 64 steps and the collision check every 2,048 samples. The method's ``reserve``
+(work after its last deadline check, e.g. the feedforward allocation) is kept back from
+the deadline it is given.
 
 Numerical warnings
 ------------------
@@ -52,14 +51,12 @@ import models
 import planner
 from models.declared import fmt
 from models.errors import InvalidRequestError, PlanningTimeout, UnknownNameError
+from planner.methods.base import CostEstimate
 from planner.requests import MAX_PLANNING_TIME
-from planner.requests.options import ClosedFormOptions
 from service import wire
 from service.redact import public_error
 
 __all__ = [
-    "CLOSED_FORM_INTERVAL_TIME",
-    "CLOSED_FORM_STEP_TIME",
     "Outcome",
     "RequestProcessor",
 ]
@@ -67,10 +64,6 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 _TASK_CACHE_SIZE = 64
-#: Lower bound of the closed-form resolution's time per integration step [s] (see above).
-CLOSED_FORM_STEP_TIME = 1.0e-4
-#: Lower bound of the feedforward allocation's time per grid interval [s] (see above).
-CLOSED_FORM_INTERVAL_TIME = 5.0e-5
 #: Intervals of the ``udmp-nlp`` build that :meth:`RequestProcessor.warm` loads: the
 #: method's default, ``min(100, grid intervals)``, for every named task.
 _WARM_NLP_INTERVALS = 100
@@ -132,10 +125,11 @@ class RequestProcessor:
     limits
         Wire size limits.
     serialize_gil_bound
-        Plan the closed-form methods one at a time (a lock; waiting counts against the
-        request's budget). They hold the GIL: two of them on two threads took twice as
-        long each, halving throughput (``benchmarks/service.py``). NLP solves (IPOPT
-        releases the GIL) are not serialised. For thread pools; off in worker processes.
+        Plan methods whose ``holds_gil`` is True one at a time (a lock; waiting counts
+        against the request's budget): two of them on two threads would take twice as
+        long each. No shipped method holds it any more (the closed forms run compiled
+        CasADi code, the NLP runs IPOPT; both release the GIL), so the lock is for
+        methods added later. For thread pools; off in worker processes.
     capture_warnings
         Also count Python-level ``RuntimeWarning``s (``warnings.catch_warnings``, which is
         process-wide: only where one request runs at a time, i.e. in worker processes).
@@ -338,12 +332,9 @@ class RequestProcessor:
             )
         method = planner.get_method(req.method)
         opts = method.options(req.options)
-        # allocation time kept back from the resolution's deadline (see the module notes)
-        reserve = duration / dt * CLOSED_FORM_INTERVAL_TIME
-        if isinstance(opts, ClosedFormOptions):
-            self._refuse_unaffordable(duration, dt, opts.substeps, budget, received)
-        else:
-            reserve = 0.0
+        cost = method.cost(robot, duration, dt, opts)
+        self._refuse_unaffordable(cost, duration, dt, budget, received)
+        reserve = cost.reserve  # kept back from the method's deadline (module notes)
         dynamics = self.dynamics(req.robot)
         serialize = self.serialize_gil_bound and method.holds_gil
         wait = budget - (time.monotonic() - received)
@@ -381,26 +372,23 @@ class RequestProcessor:
 
     @staticmethod
     def _refuse_unaffordable(
-        duration: float, dt: float, substeps: int, budget: float, received: float
+        cost: CostEstimate, duration: float, dt: float, budget: float, received: float
     ) -> None:
-        """Refuse a closed-form request whose grid cannot be integrated in the time left.
+        """Refuse a request that cannot be planned in the time left.
 
         Raises
         ------
         PlanningTimeout
-            The cost model's lower bound (see the module notes) exceeds the time left.
+            The method's lower bound of its cost exceeds the time left.
         """
-        intervals = duration / dt
-        steps = intervals * substeps + 1
-        least = steps * CLOSED_FORM_STEP_TIME + intervals * CLOSED_FORM_INTERVAL_TIME
         left = budget - (time.monotonic() - received)
-        if least > left:
+        if cost.least > left:
             raise PlanningTimeout(
-                f"refused: this closed-form plan takes at least {fmt(least)} s "
-                f"({fmt(steps)} integration steps: task duration {fmt(duration)} s / dt "
-                f"{fmt(dt)} s x {substeps} substeps), more than the {fmt(max(left, 0.0))} s "
-                f"left of allowed_planning_time = {fmt(budget)} s; raise "
-                "allowed_planning_time or the task's dt",
+                f"refused: this plan takes at least {fmt(cost.least)} s (task duration "
+                f"{fmt(duration)} s on a grid of dt {fmt(dt)} s: {fmt(duration / dt)} "
+                f"intervals), more than the {fmt(max(left, 0.0))} s left of "
+                f"allowed_planning_time = {fmt(budget)} s; raise allowed_planning_time or "
+                "the task's dt",
                 field="allowed_planning_time",
             )
 

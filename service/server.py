@@ -28,11 +28,12 @@ Two pools (``executor=``, :class:`~service.workers.WorkerPool`):
     request/reply bytes between processes. A worker that dies fails only the request it
     was planning, and is restarted. The ``Query`` stays in the server process.
 ``"thread"``
-    Threads of the server process. Nothing runs in parallel that matters: IPOPT
-    (``udmp-nlp``) serialises its MUMPS calls process-wide (about 90 % of a solve; two
-    solves on two threads took 4.5 s against 1.85 s for one) and the closed-form methods
-    hold the GIL (two on two threads halved the throughput), so they are planned one at a
-    time (a lock; the wait counts against the budget). Cheaper in memory.
+    Threads of the server process, cheaper in memory. IPOPT (``udmp-nlp``) serialises its
+    MUMPS calls process-wide (about 90 % of a solve; two solves on two threads took 4.5 s
+    against 1.85 s for one), so NLP solves gain nothing from threads. The closed-form
+    methods run compiled CasADi code that releases the GIL (``benchmarks/closed_form.py``)
+    and are not serialised; methods whose ``holds_gil`` is True are planned one at a time
+    (a lock; the wait counts against the budget) while other work proceeds.
 
 Shutdown (SIGTERM, :meth:`PlannerServer.close`): queued requests are answered ``busy``;
 running ones get ``shutdown_grace`` seconds, then are stopped and answered ``busy``.

@@ -153,6 +153,35 @@ def test_local_and_dask_runs_agree(manifest: Path, tmp_path: Path) -> None:
             np.testing.assert_allclose(pa.F, pb.F, rtol=1e-12, atol=1e-9)
 
 
+def test_thread_executor_gives_the_plans_of_direct_calls(manifest: Path, tmp_path: Path) -> None:
+    """Threads of this process: the same records and the plans of direct calls."""
+    jobs = batch.load_manifest(manifest)
+    threads = batch.run_jobs(jobs, tmp_path, workers=2, executor="thread", progress=False)
+    assert threads.backend == "threads:2"
+    _check_results(threads, jobs)
+    for job in jobs:
+        if threads.by_id()[job.id].ok:
+            got = planner.Plan.load(tmp_path / f"{job.file_stem}.npz")
+            np.testing.assert_array_equal(got.F, _plan_direct(job.request).F)
+    with pytest.raises(InvalidRequestError, match="executor"):
+        batch.run_jobs(jobs, tmp_path / "x", executor="fork", progress=False)
+
+
+def test_cli_picks_threads_for_closed_form_batches_only() -> None:
+    default = {"robot": "paper-uvms", "task": "square"}  # the default method: udmp-closed-form
+    closed = batch.jobs_from_requests([{**default, "method": "pseudoinverse"}, default])
+    assert batch_cli._executor("auto", closed) == "thread"
+    for other in ("udmp-nlp", "magic"):
+        mixed = batch.jobs_from_requests(
+            [
+                {"robot": "paper-uvms", "task": "square", "method": m}
+                for m in ("pseudoinverse", other)
+            ]
+        )
+        assert batch_cli._executor("auto", mixed) == "process"
+    assert batch_cli._executor("process", closed) == "process"
+
+
 def test_dead_worker_is_recorded_and_the_rest_complete(tmp_path: Path) -> None:
     requests = [
         {
@@ -444,19 +473,21 @@ def test_workers_exit_when_the_batch_process_is_killed(tmp_path: Path) -> None:
     import sys
     import time
 
-    slow = {"name": "square", "params": {"harmonics": 30, "dt": 0.005}}  # a few s per job
+    slow = {"name": "square", "params": {"harmonics": 30, "dt": 2e-4}}  # a few s per job
     manifest = tmp_path / "m.jsonl"
     manifest.write_text(
         "\n".join(
             json.dumps(
                 {"robot": "paper-uvms", "task": slow, "method": "pseudoinverse", "id": f"j{i}"}
             )
-            for i in range(4)
+            for i in range(8)
         ),
         encoding="utf-8",
     )
     cmd = [sys.executable, "-m", "planner.cli", "batch", str(manifest), "-o", str(tmp_path / "o")]
-    parent = subprocess.Popen([*cmd, "--workers", "2", "--no-progress"], cwd=tmp_path)
+    # closed-form jobs run on threads by default (--executor auto): ask for processes
+    args = ["--workers", "2", "--executor", "process", "--no-progress"]
+    parent = subprocess.Popen([*cmd, *args], cwd=tmp_path)
     children: list[int] = []
     try:
         deadline = time.monotonic() + 60.0

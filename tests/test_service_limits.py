@@ -17,13 +17,16 @@ import pytest
 import zenoh
 from test_service import ROBOT, TASK, _req, plain_session, running_server, served
 
+import planner
 from service import PlannerClient, RequestProcessor
-from service.processor import CLOSED_FORM_STEP_TIME
 from service.redact import REQUEST_FIELDS, public_message
 from service.zconfig import MESSAGE_SIZE_KEY, server_config
 
-#: The request of the issue: within every documented limit, 400,001 integration steps.
+#: The request of the issue: within every documented limit, 400,001 integration steps
+#: (84.6 s before the deadline was checked in the loop; ~7 s with the compiled closed forms).
 ISSUE_REQUEST = _req(task={"name": TASK, "params": {"dt": 1e-4}}, allowed_planning_time=5)
+#: Obviously too large for its budget: 1e5 grid intervals in 1 s (>= 3.2 s by the cost model).
+HOPELESS_REQUEST = _req(task={"name": TASK, "params": {"dt": 1e-4}}, allowed_planning_time=1)
 
 
 @pytest.fixture(scope="module")
@@ -39,41 +42,63 @@ def test_a_grid_too_large_for_its_budget_is_refused_at_once_and_the_next_is_serv
         with PlannerClient(endpoint, prefix="cost/planner", timeout=30.0) as c:
             session = c._session
             t0 = time.monotonic()
+            hopeless = session.get("cost/planner/plan", payload=HOPELESS_REQUEST, timeout=30.0)
+            (refused,) = list(hopeless)
+            refused_in = time.monotonic() - t0
+            t0 = time.monotonic()
             heavy = session.get("cost/planner/plan", payload=ISSUE_REQUEST, timeout=30.0)
             plan = c.plan(ROBOT, TASK, "pseudoinverse", allowed_planning_time=30.0)
             (reply,) = list(heavy)
             elapsed = time.monotonic() - t0
-    err = json.loads(reply.err.payload.to_bytes())
+    err = json.loads(refused.err.payload.to_bytes())
     assert err["code"] == "timed_out" and err["field"] == "allowed_planning_time"
-    assert err["message"].startswith("refused") and "4e+05 integration steps" in err["message"]
+    assert err["message"].startswith("refused") and "1e+05 intervals" in err["message"]
+    assert refused_in < 0.5
+    # the issue's request: accepted (the cost model's bound is below 5 s), stopped by the
+    # deadline inside the resolution or the collision check, answered within budget + 0.5 s
+    err = json.loads(reply.err.payload.to_bytes())
+    assert err["code"] == "timed_out" and err["field"] == "allowed_planning_time", err
     assert plan.t.size == 201  # served right after, on the only worker
     assert elapsed < 5.0 + 0.5
 
 
-@pytest.mark.parametrize("dt, budget", [(1e-3, 1.0), (1e-4, 5.0), (2e-3, 1.5)])
-def test_the_refusal_comes_before_any_planning(processor, dt, budget):
+@pytest.mark.parametrize(
+    "method, dt, budget",
+    [
+        ("pseudoinverse", 1e-4, 1.0),
+        ("pseudoinverse", 1e-3, 0.1),
+        ("udmp-closed-form", 2e-4, 1.0),
+        ("udmp-closed-form", 2e-3, 0.1),
+    ],
+)
+def test_the_refusal_comes_before_any_planning(processor, method, dt, budget):
     t0 = time.monotonic()
     outcome = processor.process(
-        "plan", _req(task={"name": TASK, "params": {"dt": dt}}, allowed_planning_time=budget)
+        "plan",
+        _req(
+            task={"name": TASK, "params": {"dt": dt}}, method=method, allowed_planning_time=budget
+        ),
     )
     assert outcome.code == "timed_out" and b"refused" in outcome.body
-    # steps = duration / dt x 4 substeps: even at the cost model's lower bound too long
-    assert 10.0 / dt * 4 * CLOSED_FORM_STEP_TIME > budget
+    # the method's own lower bound (10 s square, 4 substeps, 3 joints) is over the budget
+    m = planner.get_method(method)
+    cost = m.cost(processor.robot(ROBOT), 10.0, dt, m.options(None))
+    assert cost.least > budget and 0 < cost.reserve < cost.least
     assert time.monotonic() - t0 < 0.5
 
 
-@pytest.mark.parametrize("method", ["pseudoinverse", "udmp-closed-form"])
-def test_an_accepted_closed_form_request_is_answered_within_its_budget(processor, method):
-    """10,001 steps: 1.1 s by the cost model, so accepted with 1.5 s; >= 2.2 s at the
-    fastest step time measured here, so stopped by the resolution's deadline."""
-    body = _req(task={"name": TASK, "params": {"dt": 0.004}}, method=method)
+@pytest.mark.parametrize("method, budget", [("pseudoinverse", 2.0), ("udmp-closed-form", 2.5)])
+def test_an_accepted_closed_form_request_is_answered_within_its_budget(processor, method, budget):
+    """5e4 intervals, 2e5 steps: 1.6 s (pseudoinverse) and 2.1 s (UDMP) by the cost model,
+    so accepted; 3.9 s and 6.2 s measured here, so stopped by the deadline."""
+    body = _req(task={"name": TASK, "params": {"dt": 2e-4}}, method=method)
     processor.process("plan", _req(method=method))  # caches: robot, dynamics, task
     t0 = time.monotonic()
-    outcome = processor.process("plan", _with_budget(body, 1.5))
+    outcome = processor.process("plan", _with_budget(body, budget))
     elapsed = time.monotonic() - t0
     assert b"refused" not in outcome.body
-    assert outcome.code in ("timed_out", "ok")  # "ok" only on a machine 1.5x faster
-    assert elapsed < 1.5 + 0.5
+    assert outcome.code in ("timed_out", "ok")  # "ok" only on a machine 2x faster
+    assert elapsed < budget + 0.5
 
 
 def _with_budget(body: bytes, budget: float) -> bytes:
@@ -108,7 +133,8 @@ def assert_public(err: dict) -> None:
     field, message = err["field"], err["message"]
     assert field is None or re.match(r"[^.\[]+", field).group(0) in REQUEST_FIELDS, err
     assert "array(" not in message and "np." not in message and "dtype" not in message, err
-    assert not re.search(r"\d\.\d{4,}", message), err  # 1.06249842 -> 1.062
+    for number in re.findall(r"\d+\.\d+", message):  # 1.06249842 -> 1.062; 0.0001 is fine
+        assert len(number.replace(".", "").lstrip("0")) <= 4, err
     assert not re.search(r"\d{7,}", message), err  # 300 digits -> 1e+301
     assert len(message) <= 1000
 
@@ -123,13 +149,28 @@ def test_error_replies_name_request_paths_and_short_numbers(processor, case):
     assert [w for w in caught if issubclass(w.category, RuntimeWarning)] == []
 
 
-def test_numerical_warnings_are_counted_not_printed(processor):
-    body = DEEP_ERRORS["limits +-1e308 (allocation weights)"]
+def _overflowing(monkeypatch):
+    """Make every plan overflow once in numpy before planning: no request within the
+    declared ranges overflows any more (the ranges of issue 16 item 4 closed the ones
+    found), so the counting is tested with an overflow of our own."""
+    plan_request = planner.plan_request
+
+    def overflow_then_plan(*args, **kwargs):
+        np.float64(1e308) * np.float64(10.0)  # RuntimeWarning: overflow
+        return plan_request(*args, **kwargs)
+
+    monkeypatch.setattr(planner, "plan_request", overflow_then_plan)
+
+
+def test_numerical_warnings_are_counted_not_printed(processor, monkeypatch):
+    _overflowing(monkeypatch)
+    body = _req()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         outcome = processor.process("plan", body)
+    assert outcome.ok
     assert [str(w.message) for w in caught] == []
-    assert outcome.fields["numerical_warnings"] >= 1  # overflow in limits[:, 1] - limits[:, 0]
+    assert outcome.fields["numerical_warnings"] >= 1
     # in a worker process (one request at a time) Python-level RuntimeWarnings count too
     capturing = RequestProcessor(capture_warnings=True)
     with warnings.catch_warnings(record=True) as caught:
@@ -194,6 +235,6 @@ def test_a_50_mb_body_is_dropped_before_it_is_buffered_and_warnings_stay_out_of_
         assert_public(json.loads(err.err.payload.to_bytes()))
         log = log_path.read_text()
     assert after - before < 20.0, (before, after)
-    # the worker's numerical warnings are in the request's log line, never raw
+    # no raw warning in the log; the out-of-range request has its log line
     assert "RuntimeWarning" not in log and "encountered in" not in log, log
-    assert re.search(r"plan id=None .* status=invalid_request .* numerical_warnings=\d+", log)
+    assert re.search(r"plan id=None .* status=invalid_request", log)

@@ -18,8 +18,9 @@ from test_service import ROBOT, TASK, _req, assert_same_plan, running_server, se
 import planner
 from service import PlannerClient
 
-#: A closed-form plan the cost model accepts (estimated 1.8 s) that runs ~5 s here.
-SLOW = _req(task={"name": TASK, "params": {"dt": 0.0025}}, allowed_planning_time=60.0)
+#: A closed-form plan the cost model accepts (>= 3.2 s estimated) that runs ~7 s here
+#: (1e5 intervals: compiled resolution ~1 s, then the collision check of 1e5 postures).
+SLOW = _req(task={"name": TASK, "params": {"dt": 1e-4}}, allowed_planning_time=60.0)
 
 
 def _code(reply) -> str:

@@ -20,10 +20,30 @@ from typing import Any, ClassVar
 import numpy as np
 
 from models.declared import Declared
+from models.robot import Robot
 from planner.methods.context import PlanningContext
 from planner.tasks import Task
 
-__all__ = ["MethodResult", "PlanningMethod"]
+__all__ = ["CostEstimate", "MethodResult", "PlanningMethod"]
+
+
+@dataclass(frozen=True)
+class CostEstimate:
+    """What a plan costs at least, before it is planned (a service refuses what it cannot
+    afford).
+
+    Attributes
+    ----------
+    least : float
+        Lower bound of the planning time [s]: on a machine about twice as fast as the
+        reference machine the plan still takes this long (0: nothing known).
+    reserve : float
+        Of it, the time of work after the method's last deadline check [s], to keep back
+        from the deadline the method is given.
+    """
+
+    least: float = 0.0
+    reserve: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -87,6 +107,11 @@ class PlanningMethod(ABC):
             Naming ``options.<key>``.
         """
         return self.options_type.parse(options, "options")
+
+    def cost(self, robot: Robot, duration: float, dt: float, options: Any) -> CostEstimate:
+        """A lower bound of the time a plan of ``duration`` [s] on a grid of ``dt`` [s]
+        takes (``options`` validated); the default knows nothing (``CostEstimate()``)."""
+        return CostEstimate()
 
     @abstractmethod
     def plan(self, ctx: PlanningContext, options: Any) -> MethodResult:
