@@ -26,20 +26,7 @@ The environment travels as one numeric vector ``env`` (:class:`EnvironmentLayout
 new obstacle position never rebuilds a Function; unused slots are inactive (their rows
 read a large positive value).
 
-Distance functions (smooth where the NLP needs it)
---------------------------------------------------
-* point to ellipsoid ``x^T A^-2 x = 1``: the exact distance outside (the root ``t`` of
-  ``sum (a_i p_i / (t + a_i^2))^2 = 1`` by Newton from ``t = 0``, which converges
-  monotonically because that function is convex and decreasing; Eberly, "Distance from a
-  point to an ellipse, an ellipsoid, or a hyperellipsoid", 2013), and inside the lower
-  bound ``(|A^-1 x| - 1) min(a)`` of the (negative) signed distance;
-* point to segment: the clamped projection;
-* convex body to box: the separating-axis gap along the box's face normals, combined by a
-  smooth maximum shifted down by its largest error (``log(6) / beta``), so it never
-  exceeds the true distance (it equals the exact distance when the closest feature of the
-  box is a face);
-* body support functions for the seabed: ellipsoid ``c . n + |A R^T n|``, box
-  ``c . n + sum h_i |R^T n|_i``, capsule ``max(ends . n) + r``.
+Distances: :mod:`models.distances` (exact outside an ellipsoid, conservative bounds).
 Samples along a segment check the clearance at those points; between two samples
 ``s`` apart the true distance can be lower by at most ``s / 2`` (the distance is
 1-Lipschitz); ``clearance_report`` uses many more samples than the NLP.
@@ -47,7 +34,6 @@ Samples along a segment check the clearance at those points; between two samples
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -55,6 +41,15 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from models.distances import (
+    EPS,
+    ellipsoid_distance,
+    ellipsoid_distance_bound,
+    norm_columns,
+    repeat_columns,
+    segment_distance,
+    softmax_lower,
+)
 from models.errors import InvalidRequestError
 from models.robot import HullShape, Robot
 from models.spatial import axis_rotation, rpy_matrix
@@ -69,14 +64,8 @@ __all__ = [
     "hull_shape",
 ]
 
-#: Newton steps of the point-ellipsoid distance from the bracketing start below (8 reach
-#: 1e-14 m on the presets' hulls, 12 reach 1e-6 m on a 2 x 1 x 0.3 m one; see the tests).
-_NEWTON_STEPS = 12
-#: Sharpness [1/m] of the smooth maximum over a box's face normals.
-_BETA = 100.0
 #: Value of an inactive row [m] (large, but of the order of the workspace).
 _INACTIVE = 100.0
-_EPS = 1e-12
 
 #: Length [m] of the first link next to its mount that is not checked against the hull, on
 #: top of twice the link's radius (the mount sits on the hull surface).
@@ -185,78 +174,6 @@ class EnvironmentLayout:
         return v
 
 
-# ----------------------------------------------------------------------- distances (SX)
-# Every function takes points as the columns of a (3, K) matrix and returns (1, K): one
-# expression per block of points, not per point, keeps the symbolic graphs small.
-
-
-def _rep(v: Any, K: int) -> Any:
-    """A (3,) vector (numbers or SX) repeated into K columns."""
-    col = ca.DM(np.asarray(v, dtype=float)) if isinstance(v, np.ndarray | list | tuple) else v
-    return ca.repmat(col, 1, K)
-
-
-def _norm(V: Any) -> Any:
-    """Column norms of V (a smooth version: zero gradient at 0 is avoided by a 1e-12 m
-    floor)."""
-    return ca.sqrt(ca.sum1(V * V) + _EPS**2) - _EPS
-
-
-def ellipsoid_distance(P: Any, a: np.ndarray) -> Any:
-    """Signed distance [m] of the points ``P`` (3, K) (hull frame, centred) to the
-    ellipsoid of semi-axes ``a``: exact outside, a lower bound of the depth inside."""
-    a = np.asarray(a, dtype=float)
-    K = P.shape[1]
-    A, A2 = _rep(a, K), _rep(a**2, K)
-    AP = A * P
-    f = ca.sqrt(ca.sum1((P / A) ** 2) + _EPS**2)
-    # Newton on sum (a_i p_i / (t + a_i^2))^2 = 1 from t0 = |A p| - max(a)^2 (<= the root,
-    # so the iteration increases monotonically to it)
-    t = ca.fmax(ca.sqrt(ca.sum1(AP * AP)) - float(a.max() ** 2), 0)
-    for _ in range(_NEWTON_STEPS):
-        T = ca.repmat(t, 3, 1) + A2
-        U = AP / T
-        F = ca.sum1(U * U) - 1
-        dF = -2 * ca.sum1(U * U / T)
-        t = ca.fmax(t - F / dF, 0)
-    Y = A2 * P / (ca.repmat(t, 3, 1) + A2)
-    return ca.if_else(f >= 1, _norm(P - Y), (f - 1) * float(a.min()))
-
-
-def ellipsoid_distance_bound(P: Any, a: np.ndarray) -> Any:
-    """A lower bound [m] of the distance of the points ``P`` (3, K) to the ellipsoid ``a``
-    (negative inside).
-
-    With ``f(x) = |A^-1 x|`` (convex, ``f = 1`` on the surface), convexity gives
-    ``1 = f(y) >= f(p) + grad f(p) . (y - p)`` for every surface point ``y``, so
-    ``|p - y| >= (f(p) - 1) / |grad f(p)| = f (f - 1) / |A^-2 p|``. It is exact on the
-    principal axes and to first order near the surface (within 14 % far away on the
-    presets' hulls), and costs a few operations: the NLP's rows use it, the reports the
-    exact :func:`ellipsoid_distance`.
-    """
-    a = np.asarray(a, dtype=float)
-    K = P.shape[1]
-    f = ca.sqrt(ca.sum1((P / _rep(a, K)) ** 2) + _EPS**2)
-    g = ca.sqrt(ca.sum1((P / _rep(a**2, K)) ** 2) + _EPS**2)
-    return f * (f - 1) / g
-
-
-def segment_distance(P: Any, a: Any, b: Any) -> Any:
-    """Distances [m] of the points ``P`` (3, K) to the segment ``a``-``b``."""
-    K = P.shape[1]
-    ab = b - a
-    Pa = P - _rep(a, K)
-    s = ca.fmin(ca.fmax(ca.mtimes(ab.T, Pa) / (ca.sumsqr(ab) + _EPS), 0), 1)
-    return _norm(Pa - ca.mtimes(ab, s))
-
-
-def _softmax_lower(values: list[Any]) -> Any:
-    """A smooth maximum that never exceeds the true maximum (LSE minus its error bound)."""
-    x = ca.vertcat(*values)
-    m = ca.mmax(x)
-    return m + ca.log(ca.sum1(ca.exp(_BETA * (x - m)))) / _BETA - math.log(len(values)) / _BETA
-
-
 class CollisionModel:
     """Clearances of one robot in an environment, as CasADi Functions.
 
@@ -331,16 +248,16 @@ class CollisionModel:
         """Signed distances (1, K) [m] of NED points (3, K) to the hull (a lower bound if
         not ``exact``)."""
         h, K = self.hull, X_ned.shape[1]
-        X = ca.mtimes(R_nb.T, X_ned - _rep(p_nb, K)) - _rep(h.center, K)
+        X = ca.mtimes(R_nb.T, X_ned - repeat_columns(p_nb, K)) - repeat_columns(h.center, K)
         if h.kind == "ellipsoid":
             return ellipsoid_distance(X, h.size) if exact else ellipsoid_distance_bound(X, h.size)
         if h.kind == "capsule":
             half, r = float(h.size[0]), float(h.size[1])
             return segment_distance(X, ca.DM([-half, 0, 0]), ca.DM([half, 0, 0])) - r
         # box: exact signed distance (outside: norm of the excess; inside: largest excess)
-        E = ca.fabs(X) - _rep(h.size, K)
+        E = ca.fabs(X) - repeat_columns(h.size, K)
         inside = ca.fmin(ca.fmax(ca.fmax(E[0, :], E[1, :]), E[2, :]), 0)
-        return _norm(ca.fmax(E, 0)) + inside
+        return norm_columns(ca.fmax(E, 0)) + inside
 
     def _hull_curvature_radius(self) -> float:
         """Smallest radius of curvature of the hull surface [m] (0 for a box's edges)."""
@@ -358,7 +275,7 @@ class CollisionModel:
         c = p_nb + ca.mtimes(R_nb, ca.DM(h.center))
         nb = ca.mtimes(R_nb.T, n)
         if h.kind == "ellipsoid":
-            return ca.dot(c, n) + ca.sqrt(ca.sumsqr(ca.DM(h.size) * nb) + _EPS**2) - _EPS
+            return ca.dot(c, n) + ca.sqrt(ca.sumsqr(ca.DM(h.size) * nb) + EPS**2) - EPS
         if h.kind == "capsule":
             half, r = float(h.size[0]), float(h.size[1])
             return ca.dot(c, n) + half * ca.fabs(nb[0]) + r
@@ -464,7 +381,7 @@ class CollisionModel:
             for name, lowest in bodies:
                 # gap along u: the body's lowest extent along u minus the box's highest
                 gaps = [lowest(u) - ca.dot(c, u) - e for u, e in zip(normals, extents)]
-                gap = _softmax_lower(gaps) - clearance
+                gap = softmax_lower(gaps) - clearance
                 add(ca.if_else(on > 0.5, gap, _INACTIVE), f"{name} / box {k}")
         column = ca.vertcat(*[ca.vec(b) for b in blocks]) if blocks else ca.SX(0, 1)
         return column, names

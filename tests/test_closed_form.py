@@ -203,7 +203,13 @@ def test_nlp_refuses_a_velocity_jump_quickly(paper_robot, paper_dyn):
 
     t0 = time.perf_counter()
     with pytest.raises(InfeasibleProblemError, match="ramp"):
-        planner.plan(paper_robot, "square", method="udmp-nlp", dynamics=paper_dyn)
+        planner.plan(
+            paper_robot,
+            "square",
+            method="udmp-nlp",
+            dynamics=paper_dyn,
+            options={"catch_up_window": 0.0},  # no start transient allowed
+        )
     assert time.perf_counter() - t0 < 5.0  # refused before any IPOPT run
 
 

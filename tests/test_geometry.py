@@ -8,14 +8,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from models import geometry
+from models import distances
+from models.distances import ellipsoid_distance, segment_distance
 from models.errors import InvalidRequestError, RobotDescriptionError
-from models.geometry import (
-    CollisionModel,
-    EnvironmentLayout,
-    ellipsoid_distance,
-    segment_distance,
-)
+from models.geometry import CollisionModel, EnvironmentLayout
 
 TOL = {
     "ellipsoid": 2e-5,  # [m] vs a 1601 x 801 surface grid (grid spacing ~2 mm, error ~h^2)
@@ -176,7 +172,7 @@ def test_box_gap_is_a_lower_bound_and_exact_on_a_face(paper_robot):
     d = cm.clearance(q, env, fine=False)
     k = cm.names.index("hull / box 0")
     # face-closest: the true distance, less at most the smooth maximum's shift log(6)/beta
-    assert 2.5 - math.log(6) / geometry._BETA - 1e-9 <= d[k] <= 2.5 + 1e-12
+    assert 2.5 - math.log(6) / distances._BETA - 1e-9 <= d[k] <= 2.5 + 1e-12
 
 
 def test_inactive_slots_read_far_and_too_many_obstacles_are_refused(paper_robot):

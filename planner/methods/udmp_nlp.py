@@ -9,11 +9,12 @@ acceleration + vehicle-jerk penalty, plus drag, effort and smoothness terms. Opt
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from models.errors import InfeasibleProblemError, InvalidRequestError
+from models.spatial import rpy_matrix
 from planner.methods.base import MethodResult, PlanningMethod
 from planner.methods.context import PlanningContext
 from planner.methods.pseudoinverse import Pseudoinverse
@@ -49,7 +50,8 @@ class UDMPNLP(PlanningMethod):
         ee_ref = task.position(t)
         masks = interval_masks(robot, ctx.faults, t)
         hint = self._start_hint(ctx)
-        if hint is not None and hint[0] > _START_VELOCITY_JUMP:
+        catch_up = _catch_up(ctx, t, ee_ref, options)
+        if catch_up is None and hint is not None and hint[0] > _START_VELOCITY_JUMP:
             # A velocity jump at t = 0 needs an impulse: refuse before spending an IPOPT run.
             raise InfeasibleProblemError(f"task: {hint[1]}", field="task")
         warm = None
@@ -72,6 +74,7 @@ class UDMPNLP(PlanningMethod):
                 settings=options,
                 rate_limits=rate_limits,
                 environment=ctx.environment.as_dict(),
+                ee_tolerance=None if catch_up is None else catch_up.tolerance,
             )
         except InfeasibleProblemError as exc:
             if hint is not None and hint[0] > 1e-3:
@@ -91,6 +94,19 @@ class UDMPNLP(PlanningMethod):
             "initial_guess": options.initial_guess,
             "cache": getattr(nlp, "cache_hit", ""),
         }
+        if catch_up is not None:
+            ee = np.asarray(ctx.dynamics.ee_position(np.asarray(res.q)))
+            err = np.linalg.norm(ee - ee_ref, axis=1)
+            after = t >= catch_up.window - 1e-12
+            stats["catch_up"] = {
+                "window": catch_up.window,
+                "asked": catch_up.asked,
+                "vehicle_catch_up_time": catch_up.needed,
+                "start_error": catch_up.start_error,
+                "velocity_mismatch": catch_up.velocity_mismatch,
+                "ee_error_max_in_window": float(err[~after].max()),
+                "ee_error_max_after": float(err[after].max()) if after.any() else None,
+            }
         return MethodResult(
             t=t,
             q=np.asarray(res.q),
@@ -131,6 +147,72 @@ class UDMPNLP(PlanningMethod):
             '(e.g. {"name": "square", "params": {"ramp": true}}) or give a matching '
             "start_state.w"
         )
+
+
+@dataclass(frozen=True)
+class CatchUp:
+    """The relaxed end-effector band of a start off the task (see
+    :class:`~planner.requests.options.NLPMethodOptions` ``catch_up_window``)."""
+
+    window: float
+    start_error: float
+    velocity_mismatch: float
+    tolerance: np.ndarray
+    asked: float
+    needed: float
+
+
+def _catch_up(
+    ctx: PlanningContext, t: np.ndarray, ee_ref: np.ndarray, options: NLPMethodOptions
+) -> CatchUp | None:
+    """The band ``ee_tolerance + (e_0 + v_0 T_c) (1 - t / T_c)^2`` on ``t < T_c`` when
+    the start is off the task by more than the tolerance or 1e-3 m/s, else None."""
+    asked = float(options.catch_up_window)
+    if asked <= 0.0:
+        return None
+    ee0 = np.asarray(ctx.dynamics.ee_position(ctx.q0)).ravel()
+    e0 = float(np.linalg.norm(ee0 - ee_ref[0]))
+    v_task = np.asarray(ctx.task.velocity(np.array([0.0])))[0]
+    v_ee = np.asarray(ctx.dynamics.ee_velocity(ctx.q0, ctx.w0)).ravel()
+    mismatch = v_task - v_ee
+    v0 = float(np.linalg.norm(mismatch))
+    if e0 <= options.ee_tolerance and v0 <= 1e-3:
+        return None
+    direction = mismatch if v0 > 1e-3 else ee_ref[0] - ee0
+    needed = catch_up_time(ctx, direction, e0, v0, options.thrust_reserve)
+    window = max(asked, needed)
+    s = np.clip(1.0 - t / window, 0.0, None)
+    tolerance = options.ee_tolerance + (e0 + v0 * window) * s**2
+    return CatchUp(window, e0, v0, tolerance, asked, needed)
+
+
+def catch_up_time(
+    ctx: PlanningContext, direction: np.ndarray, e0: float, v0: float, reserve: float = 0.0
+) -> float:
+    """The time [s] the vehicle alone needs to take up a start error ``e0`` [m] and a
+    velocity mismatch ``v0`` [m/s] along ``direction`` (NED) at its largest acceleration
+    there (bang-bang): ``(2 + sqrt 2) v0 / a + 2 sqrt(e0 / a)``, with
+    ``a = sum_i |u . e_i| F_i / (u^T M_tt u)`` over the thrusters healthy at the start
+    (reserve kept), ``u`` the direction in the body frame and ``M_tt`` the translational
+    block of the mass matrix (rigid body, added mass and the arm). The arm helps, so this
+    is an upper bound of what a plan needs (inf without authority along ``u``)."""
+    robot, q0 = ctx.robot, ctx.q0
+    norm = float(np.linalg.norm(direction))
+    if norm == 0.0:
+        return 0.0
+    R_body_to_ned = np.asarray(rpy_matrix(*q0[3:6]), dtype=float)
+    u = R_body_to_ned.T @ (direction / norm)
+    healthy = robot.fault_mask(ctx.faults, 0.0)[: robot.n_thrusters] > 0
+    lim = np.asarray(robot.actuator_limits, dtype=float)[: robot.n_thrusters]
+    reach = np.maximum(np.abs(lim[:, 0]), np.abs(lim[:, 1]))
+    directions = np.asarray(robot.thruster_matrix, dtype=float)[:3]
+    force = float(np.sum(np.abs(u @ directions) * reach * healthy))
+    force *= 1.0 - reserve
+    mass = float(u @ np.asarray(ctx.dynamics.mass_matrix(q0), dtype=float)[:3, :3] @ u)
+    if force <= 0.0:
+        return math.inf
+    a = force / mass
+    return (2.0 + math.sqrt(2.0)) * v0 / a + 2.0 * math.sqrt(e0 / a)
 
 
 def _slots(n: int) -> int:

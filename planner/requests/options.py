@@ -137,6 +137,17 @@ class NLPMethodOptions(NLPSettings):
     build
         Build-time options (:class:`problems.NLPOptions`: ``integrator``, ``jit``,
         ``solver``, ...); a change rebuilds (cached on disk by content hash).
+    catch_up_window
+        ``T_c`` [s], in ``[0, 30]`` (default 1 s). When the robot does not start on the
+        task (it is at rest while the task starts moving, or off the reference), the
+        end-effector ball is relaxed at the nodes ``t < T_c`` to
+        ``ee_tolerance + (e_0 + v_0 T_c) (1 - t / T_c)^2`` (``e_0`` the start position
+        error [m], ``v_0`` the start velocity mismatch [m/s]) and is the plain
+        ``ee_tolerance`` from ``T_c`` on; ``stats["catch_up"]`` says so. ``T_c`` is
+        lengthened to the time the vehicle alone needs to catch up at its largest
+        acceleration (:func:`planner.methods.udmp_nlp.catch_up_time`; 3.2 s for
+        ``paper-uvms`` on the unramped square) when that is longer. ``0``: no relaxation
+        (a velocity mismatch over 0.05 m/s is then refused up front).
     """
 
     where: ClassVar[str] = "options"
@@ -160,6 +171,7 @@ class NLPMethodOptions(NLPSettings):
         | None
     ) = None
     build: NLPOptions | None = None
+    catch_up_window: Annotated[Float, Field(ge=0.0, le=30.0, description="[s], [0, 30]")] = 1.0
 
     def given(self) -> dict[str, Any]:
         """The options the request set (JSON-able), for the plan's record."""
