@@ -21,9 +21,11 @@ import numpy as np
 from models.errors import InvalidRequestError, UVMSPlannerError
 from planner.cli import Subcommand
 from planner.cli._args import (
+    add_environment_argument,
     add_fault_argument,
     add_option_arguments,
     add_task_arguments,
+    environment_spec,
     method_options,
     parse_faults,
     task_spec,
@@ -187,6 +189,7 @@ def add_request_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentP
     parser.add_argument("--method", default="udmp-closed-form", choices=list(method_names()))
     add_fault_argument(parser)
     add_option_arguments(parser)
+    add_environment_argument(parser)
     parser.add_argument("--allowed-planning-time", type=float, default=None, metavar="S")
     parser.add_argument("--timeout", type=float, default=60.0, metavar="S")
     parser.add_argument("--id", default=None)
@@ -202,6 +205,7 @@ def run_request(args: argparse.Namespace) -> int:
         task = task_spec(args.task, args.task_params)
         options = method_options(args.options, args.option)
         faults = parse_faults(args.fault)
+        environment = environment_spec(args.environment)
     except (OSError, json.JSONDecodeError, UVMSPlannerError) as exc:
         print(f"uvms-plan request: {exc}", file=sys.stderr)
         return 2
@@ -221,6 +225,7 @@ def run_request(args: argparse.Namespace) -> int:
                 options=options,
                 allowed_planning_time=args.allowed_planning_time,
                 id=args.id,
+                environment=environment,
             )
     except UVMSPlannerError as exc:
         print(json.dumps({"error": exc.to_dict()}), file=sys.stderr)
@@ -236,6 +241,9 @@ def run_request(args: argparse.Namespace) -> int:
         "method": plan.method,
         "samples": int(np.asarray(plan.t).size),
         "duration": float(plan.t[-1] - plan.t[0]),
+        "status": plan.stats.get("status"),
+        "feasible": plan.stats.get("feasible"),
+        "violations": wire.to_jsonable(plan.stats.get("violations", [])),
         "metrics": wire.to_jsonable(plan.metrics),
         "out": args.out,
     }

@@ -229,6 +229,7 @@ class PlannerClient:
         options: Mapping[str, Any] | None = None,
         allowed_planning_time: float | None = None,
         id: str | None = None,
+        environment: Mapping[str, Any] | None = None,
     ) -> Any:
         """Ask for a plan (the arguments of ``planner.plan``).
 
@@ -255,6 +256,9 @@ class PlannerClient:
             planning after the client has stopped waiting.
         id
             Request id echoed in the reply (:meth:`plan_reply` returns it with the plan).
+        environment
+            Seabed, obstacles and clearance (``{"seabed": {"depth": 8.0}, "obstacles":
+            [{"sphere": {"center": [x, y, z], "radius": r}}], "clearance": 0.1}``, NED [m]).
 
         Returns
         -------
@@ -274,6 +278,7 @@ class PlannerClient:
             "faults": _faults(faults),
             "actuator_limits": actuator_limits,
             "options": dict(options) if options is not None else None,
+            "environment": dict(environment) if environment is not None else None,
             "allowed_planning_time": (
                 allowed_planning_time
                 if allowed_planning_time is not None

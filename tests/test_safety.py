@@ -8,6 +8,7 @@ ellipsoid's implicit equation, the seabed plane, the sphere), not the planner's 
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -151,3 +152,29 @@ def test_a_collision_of_a_closed_form_plan_is_reported(paper_robot, paper_dyn):
     assert hits and any("sphere 0" in v["pair"] for v in hits)
     assert all(v["clearance"] < 0 and v["required"] == 0.05 for v in hits)
     assert plan.environment["obstacles"][0]["sphere"]["radius"] == 0.2
+
+
+def test_cli_plan_takes_an_environment_and_prints_what_the_plan_hits(
+    paper_robot, paper_dyn, tmp_path, capsys
+):
+    from planner.cli import main
+
+    ee0 = paper_dyn.ee_position(paper_robot.home_q)
+    centre = (ee0 + np.array([1.0, 0.0, 0.0])).tolist()
+    env_file = tmp_path / "env.json"
+    env_file.write_text(
+        json.dumps({"obstacles": [{"sphere": {"center": centre, "radius": 0.2}}]}),
+        encoding="utf-8",
+    )
+    out = tmp_path / "p.npz"
+    args = ["plan", "--method", "pseudoinverse", "--environment", str(env_file)]
+    assert main([*args, "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "violations" in text and "VIOLATION" in text and "sphere 0" in text
+    assert planner.Plan.load(out).environment["obstacles"][0]["sphere"]["radius"] == 0.2
+    # bad input names the option and the field
+    assert main(["plan", "--method", "pseudoinverse", "--environment", "[1, 2]"]) == 2
+    assert "--environment" in capsys.readouterr().err
+    bad = '{"obstacles": [{"sphere": {"center": [0, 0, 0], "radius": -1}}]}'
+    assert main(["plan", "--method", "pseudoinverse", "--environment", bad]) == 2
+    assert "environment.obstacles[0].sphere.radius" in capsys.readouterr().err

@@ -15,9 +15,11 @@ from typing import Any
 from models.errors import InvalidRequestError
 
 __all__ = [
+    "add_environment_argument",
     "add_fault_argument",
     "add_option_arguments",
     "add_task_arguments",
+    "environment_spec",
     "method_options",
     "parse_faults",
     "task_spec",
@@ -44,6 +46,41 @@ def task_spec(task: str, task_params: str | None) -> Any:
         with open(task.removeprefix("@"), encoding="utf-8") as fh:
             return json.load(fh)
     return {"name": task, "params": params} if params else task
+
+
+def add_environment_argument(parser: argparse.ArgumentParser) -> None:
+    """``--environment JSON|FILE.json|@FILE``: seabed, obstacles and clearance."""
+    parser.add_argument(
+        "--environment",
+        default=None,
+        metavar="JSON|FILE.json",
+        help="seabed, obstacles and clearance (NED, m) as JSON or a .json file, e.g. "
+        '\'{"seabed": {"depth": 8}, "obstacles": [{"sphere": {"center": [2, 0, 1], '
+        '"radius": 0.3}}]}\'',
+    )
+
+
+def environment_spec(value: str | None) -> dict[str, Any] | None:
+    """The ``--environment`` value as a dict (a ``.json`` file or ``@FILE`` is read)."""
+    if value is None:
+        return None
+    try:
+        if value.endswith(".json") or value.startswith("@"):
+            with open(value.removeprefix("@"), encoding="utf-8") as fh:
+                data = json.load(fh)
+        else:
+            data = json.loads(value)
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InvalidRequestError(
+            f"--environment: not a JSON object or a readable .json file ({exc})",
+            field="environment",
+        ) from None
+    if not isinstance(data, dict):
+        raise InvalidRequestError(
+            f"--environment: must be a JSON object, got {type(data).__name__}",
+            field="environment",
+        )
+    return data
 
 
 def add_fault_argument(parser: argparse.ArgumentParser) -> None:

@@ -7,9 +7,11 @@ import json
 
 import planner
 from planner.cli._args import (
+    add_environment_argument,
     add_fault_argument,
     add_option_arguments,
     add_task_arguments,
+    environment_spec,
     method_options,
     parse_faults,
     task_spec,
@@ -27,6 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--method", default="udmp-closed-form", choices=list(planner.METHODS))
     add_fault_argument(parser)
     add_option_arguments(parser)
+    add_environment_argument(parser)
     parser.add_argument("--time-budget", type=float, default=None, help="planning time budget [s]")
     parser.add_argument("--out", default=None, help="write the plan to this .npz file")
     parser.add_argument("--json", default=None, help="write metrics and stats to this JSON file")
@@ -42,6 +45,7 @@ def run(args: argparse.Namespace) -> int:
         faults=parse_faults(args.fault),
         options=options,
         time_budget=args.time_budget,
+        environment=environment_spec(args.environment),
     )
     print(_table(plan.summary_rows()))
     if args.out:
