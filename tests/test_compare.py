@@ -115,8 +115,10 @@ def test_failed_method_is_a_row(report):
     row = res.rows["broken"]
     assert row["status"] == "failed"
     assert "no_such_option" in row["error"]
-    assert res.rows["pseudoinverse"]["status"] == "ok"
-    assert res.rows["udmp cf"]["status"] == "ok"
+    for label in ("pseudoinverse", "udmp cf"):  # the plan's own status: ok or violations
+        row = res.rows[label]
+        assert row["status"] == row["plan_stats"]["status"] in ("ok", "violations")
+        assert (row["status"] == "ok") == row["plan_stats"]["feasible"]
 
 
 def test_claims_evaluated(report):

@@ -56,4 +56,6 @@ def run(args: argparse.Namespace) -> int:
         return 2
     print(res.text)
     print(f"\nreport written to {out}/ ({len(res.files)} files)")
-    return 1 if any(r["status"] != "ok" for r in res.rows.values()) else 0
+    # a plan with violations is a result (the report says what); a method that failed is not
+    failed = ("failed", "sim-failed", "diverged")
+    return 1 if any(r["status"] in failed for r in res.rows.values()) else 0

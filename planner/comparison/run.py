@@ -183,6 +183,7 @@ def _run_method(
     row["plan_metrics"] = pl.metrics
     row["plan_stats"] = dict(pl.stats)
     row["plan_stats"].setdefault("solve_time", row["plan_time"])
+    row["status"] = pl.stats.get("status", "ok")  # "violations": thrust, limits, collisions
     if loop is None:
         return _MethodRun(row, pl, None)
     sim_opts = scn.simulation
