@@ -77,19 +77,53 @@ def square_plan(paper_robot, paper_dyn):
     return plan, seabed
 
 
-def test_nlp_square_keeps_links_off_the_hull_and_the_seabed(paper_robot, paper_dyn, square_plan):
-    plan, seabed = square_plan
+def _assert_clear(robot, dyn, plan, seabed: float) -> None:
+    """Every link outside the hull (independent ellipsoid test) and above the seabed."""
     assert plan.stats["status"] == "ok" and plan.stats["feasible"], plan.stats["violations"]
     q = plan.q
-    for i, pts in enumerate(_link_points(paper_robot, paper_dyn, q)):
+    for i, pts in enumerate(_link_points(robot, dyn, q)):
         if i == 0:  # the part next to the mount, on the hull, is not checked
             pts = pts[:, pts.shape[1] // 2 :]
-        inside = _inside_hull(paper_robot, q, pts, margin=0.0)
+        inside = _inside_hull(robot, q, pts, margin=0.0)
         assert not inside.any(), f"link {i + 1} inside the hull at t = {plan.t[inside.any(1)]}"
-        radius = paper_robot.joints[i].link.radius
+        radius = robot.joints[i].link.radius
         assert np.max(pts[..., 2]) + radius <= seabed - 0.05 + TOL["clear"]
     # hull bottom: centre z + the ellipsoid's support along NED z (level within 30 deg)
     assert np.max(q[:, 2]) + 0.5 <= seabed - 0.05 + TOL["clear"] + 0.05
+
+
+def test_nlp_square_keeps_links_off_the_hull_and_the_seabed(paper_robot, paper_dyn, square_plan):
+    plan, seabed = square_plan
+    _assert_clear(paper_robot, paper_dyn, plan, seabed)
+
+
+def _helix() -> dict:
+    """Two turns of radius 1 m while sinking 1.5 m in 15 s, starting and ending at rest
+    (smoothstep timing): a task nobody tuned the planner for. Without the clearance rows,
+    reserve and heading band the NLP plans it (T1 at 5 s, T6 at 8 s) with link 1 0.64 m
+    into the hull and the vehicle yawing 1.42 rad."""
+    t = np.linspace(0.0, 15.0, 151)
+    u = t / 15.0
+    theta = 4.0 * math.pi * u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+    p = np.stack([np.sin(theta), 1.0 - np.cos(theta), 1.5 * u], axis=1)
+    return {"samples": {"t": t.tolist(), "p": p.tolist(), "boundary": "rest", "dt": 0.1}}
+
+
+def test_nlp_helix_with_faults_keeps_links_off_the_hull_and_the_seabed(paper_robot, paper_dyn):
+    task = planner.load_task(_helix())
+    ee0 = paper_dyn.ee_position(paper_robot.home_q)
+    seabed = float(ee0[2] + task.position(np.linspace(0, task.duration, 501))[:, 2].max()) + 0.3
+    env = {"seabed": {"depth": seabed}, "clearance": 0.05}
+    plan = planner.plan(
+        paper_robot,
+        _helix(),
+        "udmp-nlp",
+        faults=[("T3", 5.0)],
+        environment=env,
+        dynamics=paper_dyn,
+    )
+    _assert_clear(paper_robot, paper_dyn, plan, seabed)
+    assert np.abs(plan.F[plan.t[:-1] >= 5.0][:, 2]).max() <= 1e-6  # T3 gives nothing
 
 
 def test_nlp_plan_keeps_the_reserve_the_heading_band_and_the_ball(paper_robot, square_plan):
