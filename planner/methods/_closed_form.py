@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -52,7 +52,7 @@ from models.robot import Robot
 from planner.compiled import padded_length, scan_blocks
 from planner.feedforward import feedforward_forces
 from planner.methods._closed_form_step import StepConfig, resolution_functions, step_parameters
-from planner.methods.base import CostEstimate, MethodResult
+from planner.methods.base import CostEstimate, MethodResult, PlanningMethod
 from planner.methods.context import Deadline, PlanningContext
 from planner.requests.options import ClosedFormOptions
 from problems.trajectory import interval_masks
@@ -61,6 +61,7 @@ from problems.trajectory.diagnosis import check_authority
 __all__ = [
     "CHECK_TIME",
     "INTERVAL_TIME",
+    "ClosedFormMethod",
     "JointTrajectory",
     "closed_form_cost",
     "closed_form_result",
@@ -80,6 +81,19 @@ __all__ = [
 INTERVAL_TIME = 4.0e-6
 #: Lower bound of the collision check's time per grid interval and arm joint [s].
 CHECK_TIME = 9.0e-6
+
+
+class ClosedFormMethod(PlanningMethod):
+    """A closed-form planner (compiled CasADi calls, which release the GIL), with the cost
+    model above: a subclass sets :attr:`step_time`."""
+
+    holds_gil = False  # compiled CasADi calls release the GIL (benchmarks/closed_form.py)
+    #: Lower bound of the time per integration step [s].
+    step_time: ClassVar[float] = 0.0
+
+    def cost(self, robot: Robot, duration: float, dt: float, options: Any) -> CostEstimate:
+        """:func:`closed_form_cost` with this method's :attr:`step_time`."""
+        return closed_form_cost(robot, duration, dt, options.substeps, self.step_time)
 
 
 def closed_form_cost(

@@ -13,30 +13,22 @@ from typing import ClassVar
 
 import numpy as np
 
-from models.robot import Robot
-from planner.methods._closed_form import closed_form_cost, closed_form_result
-from planner.methods.base import CostEstimate, MethodResult, PlanningMethod
+from planner.methods._closed_form import ClosedFormMethod, closed_form_result
+from planner.methods.base import MethodResult
 from planner.methods.context import PlanningContext
 from planner.requests.options import PseudoinverseOptions
 
 __all__ = ["Pseudoinverse"]
 
 
-class Pseudoinverse(PlanningMethod):
+class Pseudoinverse(ClosedFormMethod):
     """The conventional method: straight segments with parabolic blends, Moore-Penrose."""
 
     name = "pseudoinverse"
     description = "conventional: straight segments with parabolic blends, Moore-Penrose"
     options_type = PseudoinverseOptions
-    holds_gil = False  # compiled CasADi calls release the GIL (benchmarks/closed_form.py)
     #: Lower bound of the time per integration step [s] (half the fastest, 0.6 us measured).
     step_time: ClassVar[float] = 3.0e-7
-
-    def cost(
-        self, robot: Robot, duration: float, dt: float, options: PseudoinverseOptions
-    ) -> CostEstimate:
-        """See :func:`planner.methods._closed_form.closed_form_cost`."""
-        return closed_form_cost(robot, duration, dt, options.substeps, self.step_time)
 
     def plan(self, ctx: PlanningContext, options: PseudoinverseOptions) -> MethodResult:
         task = ctx.task

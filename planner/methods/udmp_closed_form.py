@@ -10,9 +10,8 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from models.robot import Robot
-from planner.methods._closed_form import closed_form_cost, closed_form_result, udmp_weights
-from planner.methods.base import CostEstimate, MethodResult, PlanningMethod
+from planner.methods._closed_form import ClosedFormMethod, closed_form_result, udmp_weights
+from planner.methods.base import MethodResult
 from planner.methods.context import PlanningContext
 from planner.requests.options import UDMPClosedFormOptions
 from planner.tasks import frequency_split
@@ -20,22 +19,15 @@ from planner.tasks import frequency_split
 __all__ = ["UDMPClosedForm"]
 
 
-class UDMPClosedForm(PlanningMethod):
+class UDMPClosedForm(ClosedFormMethod):
     """The paper's UDMP: Fourier split, weighted pseudoinverses, drag gradient."""
 
     name = "udmp-closed-form"
     description = "paper's UDMP: Fourier split, weighted pseudoinverses, drag gradient"
     options_type = UDMPClosedFormOptions
-    holds_gil = False  # compiled CasADi calls release the GIL (benchmarks/closed_form.py)
     #: Lower bound of the time per integration step [s] (half the fastest: 5.7 us on
     #: paper-uvms, its bands evaluated on the fine grid).
     step_time: ClassVar[float] = 2.8e-6
-
-    def cost(
-        self, robot: Robot, duration: float, dt: float, options: UDMPClosedFormOptions
-    ) -> CostEstimate:
-        """See :func:`planner.methods._closed_form.closed_form_cost`."""
-        return closed_form_cost(robot, duration, dt, options.substeps, self.step_time)
 
     def plan(self, ctx: PlanningContext, options: UDMPClosedFormOptions) -> MethodResult:
         w1, w2, winv_all, modal = udmp_weights(ctx.robot, ctx.dynamics, options, ctx.q0)
