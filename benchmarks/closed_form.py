@@ -14,7 +14,7 @@ and reports how far its own plan moves, next to the after-vs-before difference.
 
 Usage:
     python benchmarks/closed_form.py [--repeat 7] [--threads-repeat 5] [--blocks 1,16,64,256]
-    python benchmarks/closed_form.py --freeze tests/data/closed_form_reference.npz
+    python benchmarks/closed_form.py --freeze tests/data/closed_form_reference.npz [--only CASE ...]
     python benchmarks/closed_form.py --sensitivity [CASE ...]
 
 ``--freeze`` writes the frozen reference plans of ``tests/test_closed_form_reference.py``
@@ -96,7 +96,7 @@ def _legacy_resolve(ctx, bands, weights_inv, reference, opts, winv_all, drag, de
     band_acc = [b.acceleration(tf) for b in bands]
     B0 = np.asarray(fns["velocity_transform"](q0))
     qd_bands = [np.zeros(nd) for _ in bands]
-    qd_bands[0] = np.linalg.solve(B0, w0)
+    qd_bands[0] = B0 @ w0  # q' = B w
     q = np.array(q0, dtype=float)
     eye = np.eye(nd)
     posture = (np.arange(nd) >= 6).astype(float)
@@ -261,8 +261,17 @@ CASES: list[dict[str, Any]] = [
 STRIDE = 5
 
 
+#: Options every case runs with, per method: the defaults when the reference was frozen
+#: (issue 13 changed both; tests/test_closed_form_reference.py applies the same).
+LEGACY_OPTIONS = {
+    "pseudoinverse": {"timing": "waypoints"},
+    "udmp-closed-form": {"weights": "damping-ratio", "k_posture": 1.0},
+}
+
+
 def plan_case(case: dict[str, Any], dynamics: dict[str, Any]) -> planner.Plan:
-    """``planner.plan`` of one case (``dynamics``: prebuilt per robot name)."""
+    """``planner.plan`` of one case (``dynamics``: prebuilt per robot name), with the
+    :data:`LEGACY_OPTIONS` of its method."""
     name = case.get("robot", "paper-uvms")
     if name not in dynamics:
         dynamics[name] = models.Dynamics(models.load_robot(name))
@@ -270,6 +279,7 @@ def plan_case(case: dict[str, Any], dynamics: dict[str, Any]) -> planner.Plan:
     kwargs = {
         k: case[k] for k in ("method", "options", "start_state", "actuator_limits") if k in case
     }
+    kwargs["options"] = {**LEGACY_OPTIONS[case["method"]], **case.get("options", {})}
     faults = [tuple(f) for f in case.get("faults", ())]
     return planner.plan(dyn.robot, case["task"], faults=faults, dynamics=dyn, **kwargs)
 
@@ -279,12 +289,21 @@ def rows(n_nodes: int) -> np.ndarray:
     return np.unique(np.r_[np.arange(0, n_nodes, STRIDE), n_nodes - 1])
 
 
-def freeze(path: Path) -> None:
-    """Write the reference plans of :data:`CASES` with the "before" implementation."""
+def freeze(path: Path, only: list[str] | None = None) -> None:
+    """Write the reference plans of :data:`CASES` with the "before" implementation;
+    ``only``: re-freeze these case ids and keep the others as ``path`` holds them."""
     arrays: dict[str, np.ndarray] = {"cases": np.array(json.dumps(CASES))}
+    if only:
+        unknown = sorted(set(only) - {c["id"] for c in CASES})
+        if unknown:
+            raise SystemExit(f"--only: unknown case ids {unknown}")
+        with np.load(path) as old:
+            arrays |= {k: old[k] for k in old.files if k != "cases" and k.split("/")[0] not in only}
     dynamics: dict[str, Any] = {}
     with before():
         for case in CASES:
+            if only and case["id"] not in only:
+                continue
             p = plan_case(case, dynamics)
             idx = rows(len(p.t))
             cid = case["id"]
@@ -384,10 +403,11 @@ def main() -> None:
     ap.add_argument("--threads-repeat", type=int, default=5)
     ap.add_argument("--blocks", default="1,16,64,256", help="steps per compiled call to try")
     ap.add_argument("--freeze", type=Path, default=None, help="write the reference plans")
+    ap.add_argument("--only", nargs="+", default=None, metavar="CASE", help="--freeze: these")
     ap.add_argument("--sensitivity", nargs="*", default=None, metavar="CASE")
     args = ap.parse_args()
     if args.freeze is not None:
-        freeze(args.freeze)
+        freeze(args.freeze, args.only)
         return
     if args.sensitivity is not None:
         ids = args.sensitivity or ["ramp-udmp", "ramp-udmp-undamped", "odin-pi", "odin-udmp"]

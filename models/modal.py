@@ -19,9 +19,25 @@ Damping. Quadratic drag has zero slope at rest, so drag is linearised about a
 reference speed ``U`` (default 0.5 m/s, and ``U / 1 m`` rad/s for rotations):
 ``D = d(D(q,w) w)/dw`` at ``w_ref``.
 
-Weights. ``h_i = f(zeta_i) = zeta_i / min_k zeta_k`` for coordinate ``i`` with the
-damping ratio of the mode in which that coordinate moves most: motion is allocated in
-inverse ratio to damping (paper section 3.1, ``h_i = f(zeta_i)``).
+Weights (``h_i = f(zeta_i)``, paper section 3.1; a larger ``h_i`` moves coordinate ``i``
+less in the weighted pseudoinverse). ``zeta_i`` is the damping ratio of the mode in which
+coordinate ``i`` moves most. The paper's stated aim is that the weights *restrict the
+heavy, slow subsystem* (the vehicle) relative to the light, fast one (the arm), and it
+gives the subsystems' natural frequencies as data (section 3.3: vehicle 0.15 Hz, arm 10
+times faster). So::
+
+    h_i = (omega_fast / omega_s(i)) * zeta_i / gmean_{k in s(i)} zeta_k
+
+with ``s(i)`` the subsystem coordinate ``i`` belongs to (the six vehicle coordinates, the
+joints), ``omega_s`` its natural frequency (given, or the geometric mean of its modes'
+frequencies) and ``omega_fast`` the fastest subsystem's: the bandwidth ratio scales a
+subsystem as a whole, and inside it motion is allocated in inverse ratio to the damping
+ratio. For ``paper-uvms`` with the paper's frequencies the translations and yaw weigh
+8.2-61 and the joints 0.45-1.5 (roll 1.3, locked out of the task by default), and the low
+band moves the vehicle 35 % of an end-effector motion along x (Moore-Penrose: 81 %). The
+former weights ``zeta_i / min_k
+zeta_k`` over all coordinates (``damping_weights``) gave joint 1 (11.97) more weight than
+surge (6.36), so the low band moved the vehicle more than the arm, against the paper's aim.
 """
 
 from __future__ import annotations
@@ -32,6 +48,7 @@ import casadi as ca
 import numpy as np
 
 from models.dynamics import Dynamics
+from models.errors import InvalidRequestError
 from models.robot import Robot
 
 __all__ = ["ModalAnalysis", "modal_analysis"]
@@ -50,8 +67,10 @@ class ModalAnalysis:
     coordinate_frequency, coordinate_damping_ratio : (6+n,) per coordinate ``i``.
     vehicle_frequency, arm_frequency : geometric means over the subsystem's modes.
     vehicle_damping_ratio, arm_damping_ratio : means over the subsystem's modes.
-    weights : (6+n,) ``h_i = f(zeta_i)`` for the weighted pseudoinverse.
+    weights : (6+n,) ``h_i = f(zeta_i)`` for the weighted pseudoinverse (module docstring).
     q0 : the configuration linearised about.
+    damping_weights : (6+n,) the former weights ``zeta_i / min_k zeta_k`` (no bandwidth).
+    weight_frequencies_hz : (vehicle, arm) natural frequencies the weights used [Hz].
     """
 
     frequencies: np.ndarray
@@ -69,6 +88,8 @@ class ModalAnalysis:
     damping: np.ndarray
     mass: np.ndarray
     q0: np.ndarray
+    damping_weights: np.ndarray | None = None
+    weight_frequencies_hz: tuple[float, float] | None = None
 
     @property
     def vehicle_frequency_hz(self) -> float:
@@ -89,6 +110,7 @@ class ModalAnalysis:
             "damping_ratios": self.damping_ratios.tolist(),
             "subsystem": list(self.subsystem),
             "weights": self.weights.tolist(),
+            "weight_frequencies_hz": list(self.weight_frequencies_hz or ()),
         }
 
 
@@ -109,6 +131,8 @@ def modal_analysis(
     reference_amplitude: float = 1.0,
     mask: np.ndarray | None = None,
     dynamics: Dynamics | None = None,
+    vehicle_frequency_hz: float | None = None,
+    arm_frequency_hz: float | None = None,
 ) -> ModalAnalysis:
     """Linearise about ``q0`` (default ``robot.home_q``) and decouple into modes.
 
@@ -120,6 +144,10 @@ def modal_analysis(
         ``A_ref`` [m or rad] of the servo stiffness ``F_max / A_ref``.
     mask
         Actuator health mask (failed actuators give no servo stiffness).
+    vehicle_frequency_hz, arm_frequency_hz
+        The subsystems' natural frequencies [Hz] for the weights' bandwidth ratio, as data
+        (the paper's: 0.15 and 1.5); None: the analysis' own (geometric means of the
+        subsystems' modes). The modes themselves are not changed.
     """
     dyn = dynamics or Dynamics(robot)
     nd = robot.n_dof
@@ -153,13 +181,14 @@ def modal_analysis(
     coord_omega = omega[dominant]
     coord_zeta = zeta[dominant]
 
-    def gmean(x):
-        return float(np.exp(np.mean(np.log(np.maximum(x, 1e-12))))) if len(x) else float("nan")
-
     veh = np.array([s == "vehicle" for s in subsystem])
-    vehicle_frequency = gmean(omega[veh])
-    arm_frequency = gmean(omega[~veh]) if robot.n_joints else float("nan")
-    weights = coord_zeta / np.min(coord_zeta)
+    vehicle_frequency = _gmean(omega[veh])
+    arm_frequency = _gmean(omega[~veh]) if robot.n_joints else float("nan")
+    freq_hz = (
+        vehicle_frequency / (2 * np.pi) if vehicle_frequency_hz is None else vehicle_frequency_hz,
+        arm_frequency / (2 * np.pi) if arm_frequency_hz is None else arm_frequency_hz,
+    )
+    weights = _bandwidth_weights(coord_zeta, robot.n_joints, freq_hz)
     return ModalAnalysis(
         frequencies=omega,
         damping_ratios=zeta,
@@ -176,4 +205,29 @@ def modal_analysis(
         damping=D,
         mass=M,
         q0=q0,
+        damping_weights=coord_zeta / np.min(coord_zeta),
+        weight_frequencies_hz=freq_hz,
     )
+
+
+def _gmean(x: np.ndarray) -> float:
+    """Geometric mean (of positive numbers; NaN for none)."""
+    return float(np.exp(np.mean(np.log(np.maximum(x, 1e-12))))) if len(x) else float("nan")
+
+
+def _bandwidth_weights(
+    zeta: np.ndarray, n_joints: int, frequencies_hz: tuple[float, float]
+) -> np.ndarray:
+    """``h_i = (omega_fast / omega_s(i)) zeta_i / gmean_{k in s(i)} zeta_k`` (module docstring);
+    ``zeta`` (6+n,) per coordinate, ``frequencies_hz`` (vehicle, arm) [Hz]."""
+    groups = [np.arange(6), np.arange(6, 6 + n_joints)] if n_joints else [np.arange(6)]
+    freq = np.asarray(frequencies_hz[: len(groups)], dtype=float)
+    if not np.all(np.isfinite(freq) & (freq > 0)):
+        raise InvalidRequestError(
+            f"modal: subsystem natural frequencies must be finite and > 0 Hz, got {freq.tolist()}",
+            field="modal.frequencies_hz",
+        )
+    h = np.empty_like(zeta)
+    for group, f in zip(groups, freq):
+        h[group] = (freq.max() / f) * zeta[group] / _gmean(zeta[group])
+    return h

@@ -46,7 +46,7 @@ def test_divergence_is_a_solver_error_naming_the_time(paper_robot, paper_dyn):
             paper_robot,
             TASK,
             method="pseudoinverse",
-            options={"kd": 9999.0, "substeps": 1},
+            options={"kd": 9999.0, "substeps": 1, "timing": "waypoints"},
             dynamics=paper_dyn,
         )
 

@@ -6,6 +6,13 @@ options that change the compiled configuration (bands, drag gradient, damping) o
 inputs (weights, gains, substeps, start state, actuator limits). They were written by the
 per-step Python implementation (``python benchmarks/closed_form.py --freeze PATH``, which
 keeps that implementation as its "before" reference); rows are every 5th node and the last.
+
+The frozen plans pin the options of their time: every case runs with
+:data:`LEGACY_OPTIONS` (the pseudoinverse's path from rest to rest through the corners,
+UDMP's former damping-ratio weights and posture gain; issue 13 changed these defaults).
+``line-udmp-start`` was re-frozen after issue 13 fixed the start velocity of the closed
+forms (``q' = B w0``; both implementations had solved ``B q' = w0``), the only case with a
+start velocity.
 """
 
 from __future__ import annotations
@@ -37,6 +44,13 @@ TOL_ROUNDING = {
 }
 
 
+#: Options every frozen case runs with, per method (the defaults when they were frozen).
+LEGACY_OPTIONS = {
+    "pseudoinverse": {"timing": "waypoints"},
+    "udmp-closed-form": {"weights": "damping-ratio", "k_posture": 1.0},
+}
+
+
 @pytest.fixture(scope="module")
 def frozen():
     with np.load(DATA) as data:
@@ -63,6 +77,7 @@ def test_plan_matches_the_frozen_reference(case, frozen, dynamics):
     kwargs = {
         k: case[k] for k in ("method", "options", "start_state", "actuator_limits") if k in case
     }
+    kwargs["options"] = {**LEGACY_OPTIONS[case["method"]], **case.get("options", {})}
     faults = [tuple(f) for f in case.get("faults", ())]
     p = planner.plan(dyn.robot, case["task"], faults=faults, dynamics=dyn, **kwargs)
     cid = case["id"]

@@ -125,7 +125,7 @@ def test_nlp_goes_round_a_sphere_on_the_straight_path(paper_robot, paper_dyn):
 
 def test_closed_forms_say_what_they_produced(paper_robot, paper_dyn):
     with pytest.raises(SolverError, match=r"diverged at t ="):
-        planner.plan(paper_robot, {"name": "square", "params": {"period": 3.0}}, "udmp-closed-form")
+        planner.plan(paper_robot, {"name": "square", "params": {"period": 2.0}}, "udmp-closed-form")
     for method in ("pseudoinverse", "udmp-closed-form"):
         with pytest.raises(InfeasibleProblemError) as e:
             planner.plan(paper_robot, "square", method, faults=[("T1", 0), ("T2", 0), ("T4", 0)])

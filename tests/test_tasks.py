@@ -208,6 +208,32 @@ def test_square_waypoints_and_parabolic_blend_version():
         load_task("circle").with_parabolic_blends()
 
 
+@pytest.mark.parametrize("ramp", [False, True])
+def test_corner_blends_keep_the_tasks_clock(ramp):
+    """The conventional path on the task's clock: the raw square's corners, 2 m per side in
+    2.5 s of periodic time at 0.8 m/s, blends of tb at the three interior corners (missed
+    by |dv| tb / 8 = 0.8 sqrt 2 tb / 8), the raw path itself away from the blends, and the
+    task's start and stop (at rest with the ramp, moving without it)."""
+    task = load_task({"name": "square", "params": {"ramp": ramp}})
+    tb = 0.5
+    conv = task.with_corner_blends(tb)
+    assert conv.duration == task.duration and conv.time_warp is task.time_warp
+    wt = np.asarray(task.waypoints[0])
+    corners = task.raw_position(wt)
+    np.testing.assert_allclose(conv.position(wt[[0, -1]]), corners[[0, -1]], atol=TOL["exact"])
+    miss = np.linalg.norm(conv.position(wt[1:-1]) - corners[1:-1], axis=1)
+    assert miss == pytest.approx(np.full(3, 0.8 * math.sqrt(2) * tb / 8), rel=1e-9)
+    s = np.linspace(0.0, 10.0, 4001)  # periodic time: away from the blends, the raw path
+    t = s if task.time_warp is None else task.time_warp.inverse(s)
+    away = np.min(np.abs(s[:, None] - np.array([2.5, 5.0, 7.5])[None, :]), axis=1) > tb / 2
+    dev = np.linalg.norm(conv.position(t[away]) - task.raw_position(t[away]), axis=1)
+    assert dev.max() < 1e-9
+    v_ends = np.linalg.norm(conv.velocity([0.0, task.duration]), axis=1)
+    v_task = np.linalg.norm(task.raw.evaluate([1e-9, task.duration - 1e-9], 1), axis=1)
+    np.testing.assert_allclose(v_ends, v_task, atol=1e-6)
+    assert conv.raw is task.raw
+
+
 # --------------------------------------------------------------------------- the others
 
 

@@ -54,7 +54,7 @@ from planner.feedforward import feedforward_forces
 from planner.methods._closed_form_step import StepConfig, resolution_functions, step_parameters
 from planner.methods.base import CostEstimate, MethodResult
 from planner.methods.context import Deadline, PlanningContext
-from planner.requests.options import ClosedFormOptions
+from planner.requests.options import ClosedFormOptions, UDMPClosedFormOptions
 from problems.trajectory import interval_masks
 from problems.trajectory.diagnosis import check_authority
 
@@ -179,7 +179,7 @@ def resolve_closed_form(
     U[: n - 1, 6 + 3 * nb] = np.diff(tf)  # the last step (and the padding) does not move
     x0 = np.zeros(nd * (1 + nb))
     x0[:nd] = q0
-    x0[nd : 2 * nd] = np.linalg.solve(np.asarray(dyn.functions["velocity_transform"](q0)), w0)
+    x0[nd : 2 * nd] = np.asarray(dyn.functions["velocity_transform"](q0)) @ w0  # q' = B w
 
     def check_deadline(start: int) -> None:
         if deadline is not None:
@@ -214,11 +214,18 @@ def resolve_closed_form(
 
 
 def udmp_weights(
-    robot: Robot, dyn: Dynamics, opts: ClosedFormOptions, q0: np.ndarray
+    robot: Robot, dyn: Dynamics, opts: UDMPClosedFormOptions, q0: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, ModalAnalysis]:
-    """``(W_1^-1, W_2^-1, W_all^-1, modal)`` diagonals for Case I / II."""
-    modal = modal_analysis(robot, q0, dynamics=dyn)
-    h = np.asarray(modal.weights)
+    """``(W_1^-1, W_2^-1, W_all^-1, modal)`` diagonals for Case I / II, from the weights
+    ``opts.weights`` names (:mod:`models.modal`)."""
+    modal = modal_analysis(
+        robot,
+        q0,
+        dynamics=dyn,
+        vehicle_frequency_hz=opts.vehicle_frequency_hz,
+        arm_frequency_hz=opts.arm_frequency_hz,
+    )
+    h = np.asarray(modal.weights if opts.weights == "bandwidth" else modal.damping_weights)
     nd = robot.n_dof
     usable = np.ones(nd, bool)
     if opts.lock_roll_pitch:

@@ -1,8 +1,10 @@
 """``pseudoinverse``: the conventional baseline (paper eqs. 8-9).
 
 A periodic (Fourier-defined) task becomes straight segments with parabolic blends
-through its waypoints (conventional planning, Craig/Fu); other tasks (already straight
-segments with trapezoidal velocity, or user samples) are tracked as given. One level,
+through its corners (conventional planning, Craig/Fu), by default on the task's own
+clock (option ``timing``: the same time per side, start and stop as the task); other
+tasks (already straight segments with trapezoidal velocity, or user samples) are tracked
+as given. One level,
 Moore-Penrose (``W = I``); ``drag_gain > 0`` adds the null-space drag gradient (the
 paper's section-6 DM method).
 """
@@ -42,6 +44,9 @@ class Pseudoinverse(PlanningMethod):
         task = ctx.task
         reference = task
         if task.fourier is not None and task.waypoints is not None:
-            reference = task.with_parabolic_blends(options.blend_time)
+            if options.timing == "task":
+                reference = task.with_corner_blends(options.blend_time)
+            else:
+                reference = task.with_parabolic_blends(options.blend_time)
         ones = np.ones(ctx.robot.n_dof)
         return closed_form_result(ctx, options, [reference], [ones], ones, reference, {})

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import numpy as np
+
 from models.robot import Robot
 from planner.methods._closed_form import closed_form_cost, closed_form_result, udmp_weights
 from planner.methods.base import CostEstimate, MethodResult, PlanningMethod
@@ -39,12 +41,16 @@ class UDMPClosedForm(PlanningMethod):
 
     def plan(self, ctx: PlanningContext, options: UDMPClosedFormOptions) -> MethodResult:
         w1, w2, winv_all, modal = udmp_weights(ctx.robot, ctx.dynamics, options, ctx.q0)
-        cutoff = options.cutoff_hz or modal.vehicle_frequency_hz / 3.0
+        vehicle_hz = options.vehicle_frequency_hz or modal.vehicle_frequency_hz
+        cutoff = options.cutoff_hz or vehicle_hz / 3.0
         low, high = frequency_split(ctx.task, r1=options.r1, cutoff_hz=cutoff)
+        used = modal.weights if options.weights == "bandwidth" else modal.damping_weights
         modal_stats = {
             "vehicle_frequency_hz": modal.vehicle_frequency_hz,
             "arm_frequency_hz": modal.arm_frequency_hz,
-            "weights": modal.weights.tolist(),
+            "weights": np.asarray(used).tolist(),
+            "weights_basis": options.weights,
+            "weight_frequencies_hz": list(modal.weight_frequencies_hz or ()),
             "cutoff_hz": cutoff,
         }
         return closed_form_result(

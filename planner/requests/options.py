@@ -91,15 +91,56 @@ class ClosedFormOptions(DeclaredRoot):
 
 
 class PseudoinverseOptions(ClosedFormOptions):
-    """Options of ``pseudoinverse`` (no posture pull by default)."""
+    """Options of ``pseudoinverse`` (no posture pull by default).
+
+    Attributes
+    ----------
+    timing : {"task", "waypoints"}
+        The conventional path of a periodic task through its corners. ``"task"``
+        (default): on the task's clock (the raw path's corners, the same time per side,
+        the same start and stop as the task, blends of ``blend_time`` at the interior
+        corners: :meth:`planner.tasks.Task.with_corner_blends`), so that the baseline and
+        UDMP differ in the method, not the schedule. ``"waypoints"``: from rest to rest
+        through the corners with their first at the start, blends at both ends
+        (:meth:`planner.tasks.Task.with_parabolic_blends`; the behaviour before issue 13,
+        kept for the frozen reference plans).
+    """
 
     k_posture: Gain = 0.0
+    timing: Literal["task", "waypoints"] = "task"
+
+
+#: Range of the subsystems' natural frequencies given as data [Hz].
+_FREQ = Annotated[Float, Field(ge=1e-3, le=100.0, description="[Hz], [0.001, 100]")]
 
 
 class UDMPClosedFormOptions(ClosedFormOptions):
-    """Options of ``udmp-closed-form`` (null-space drag gradient on by default)."""
+    """Options of ``udmp-closed-form`` (null-space drag gradient on by default).
+
+    Attributes
+    ----------
+    weights : {"bandwidth", "damping-ratio"}
+        The weights ``h_i = f(zeta_i)`` (:mod:`models.modal`). ``"bandwidth"`` (default):
+        the bandwidth ratio of the subsystems restricts the slow vehicle relative to the
+        arm, the damping ratio shares the motion inside each. ``"damping-ratio"``:
+        ``zeta_i / min zeta`` over all coordinates (the weights before issue 13, kept for
+        the frozen reference plans; they move the vehicle more than joint 1).
+    vehicle_frequency_hz, arm_frequency_hz : float or None
+        The subsystems' natural frequencies as data [Hz] (the paper's: 0.15 and 1.5), used
+        by the weights' bandwidth ratio and, for the vehicle, the default ``cutoff_hz``;
+        None: the modal analysis' own.
+    k_posture : float
+        As for the closed forms, default 2 [1/s^2] here: with the vehicle restricted the
+        arm takes more of the motion and, pulled back with 1/s^2, stretched into singular
+        poses on the ramped square (smallest singular value of its x-z Jacobian 0.04;
+        0.19 with 2/s^2, plan peak thrust 18.9 -> 6.1 x limit).
+    """
 
     drag_gain: Gain = 2.0
+    k_posture: Gain = 2.0
+    weights: Literal["bandwidth", "damping-ratio"] = "bandwidth"
+    vehicle_frequency_hz: _FREQ | None = None
+    arm_frequency_hz: _FREQ | None = None
 
 
 def _rates(value: Any) -> Any:

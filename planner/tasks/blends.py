@@ -1,8 +1,10 @@
 """Conventional planning paths: straight segments with parabolic blends through waypoints.
 
 The path of the conventional method (Craig 1989; Fu 1987): constant-velocity segments
-between timed waypoints, joined by constant-acceleration (parabolic) blends, from rest to
-rest. It is C1 with piecewise-constant acceleration.
+between timed waypoints, joined by constant-acceleration (parabolic) blends. It is C1 with
+piecewise-constant acceleration. :func:`parabolic_blend_path` runs from rest to rest
+(blends at both ends); :func:`corner_blend_path` keeps the waypoints' own timing, with
+blends at the interior waypoints only (the conventional path on a task's clock).
 """
 
 from __future__ import annotations
@@ -14,7 +16,13 @@ import numpy as np
 from planner.tasks.checks import bad, numeric_array, positive, valid_points, valid_times
 from planner.tasks.curves import PiecewisePolynomial
 
-__all__ = ["blend_durations", "blend_json", "default_blend", "parabolic_blend_path"]
+__all__ = [
+    "blend_durations",
+    "blend_json",
+    "corner_blend_path",
+    "default_blend",
+    "parabolic_blend_path",
+]
 
 
 def default_blend(t: np.ndarray) -> float:
@@ -144,5 +152,67 @@ def parabolic_blend_path(
     b0 = t[-1] - tb[-1]
     add(b0, t[-1], line(n - 1, b0), v[-1], -0.5 * v[-1] / tb[-1])
     # tiny rounding at the joints: the breaks must be strictly increasing and end at t[-1]
+    breaks[-1] = float(t[-1])
+    return PiecewisePolynomial.from_pieces(np.array(breaks), np.array(coeffs))
+
+
+def corner_blend_path(times: Any, points: Any, blend_time: float) -> PiecewisePolynomial:
+    """Straight segments through timed waypoints on their own timing, with parabolic
+    blends of ``blend_time`` centred on the interior waypoints (Craig 1989, via points).
+
+    Segment ``j`` is the line through ``p_j`` at ``t_j`` and ``p_{j+1}`` at ``t_{j+1}``
+    (velocity ``v_j = (p_{j+1} - p_j) / (t_{j+1} - t_j)``); an interior waypoint ``k`` is
+    replaced by a constant-acceleration blend on ``[t_k - tb/2, t_k + tb/2]``, which
+    misses ``p_k`` by ``|v_k - v_{k-1}| tb / 8``. There is no blend at the ends: the path
+    starts at ``p_0`` with ``v_0`` and ends at ``p_n`` with ``v_{n-1}`` (a clock that starts
+    and stops at rest, :class:`~planner.tasks.warp.TimeWarp`, brings it to rest). Away
+    from the blends the path *is* the polyline through the waypoints, at their times.
+
+    Parameters
+    ----------
+    times
+        ``(n + 1,)`` waypoint times [s], ``n >= 1``, starting at 0, strictly increasing.
+    points
+        ``(n + 1, 3)`` waypoints [m].
+    blend_time
+        ``tb`` [s], > 0, at most every interior segment's duration and twice the first
+        and last segment's.
+
+    Returns
+    -------
+    PiecewisePolynomial
+        Degree-2 pieces, ``(len(t), 3)`` from ``position/velocity/acceleration``.
+    """
+    t = valid_times(times, "waypoints.t")
+    p = valid_points(points, "waypoints.p", t.shape[0])
+    tb = positive(blend_time, "blend_time")
+    n = t.shape[0] - 1
+    d = np.diff(t)
+    need = np.full(n, tb)
+    need[0] -= 0.5 * tb
+    need[-1] -= 0.5 * tb
+    if n > 1 and np.any(need > d * (1 + 1e-12)):
+        j = int(np.argmax(need - d))
+        raise bad(
+            f"blend_time = {tb:g} s is too long for segment {j} "
+            f"(t = {t[j]:g} .. {t[j + 1]:g} s): its blends need {need[j]:.6g} s",
+            "blend_time",
+        )
+    v = (p[1:] - p[:-1]) / d[:, None]  # (n, 3)
+    breaks: list[float] = [float(t[0])]
+    coeffs: list[np.ndarray] = []
+
+    def add(t1: float, c0: np.ndarray, c1: np.ndarray, c2: np.ndarray) -> None:
+        if t1 - breaks[-1] > 1e-12 * max(1.0, abs(t1)):
+            breaks.append(t1)
+            coeffs.append(np.stack([c0, c1, c2]))
+
+    for j in range(n):
+        start = float(t[j]) + (0.5 * tb if j > 0 else 0.0)
+        end = float(t[j + 1]) - (0.5 * tb if j < n - 1 else 0.0)
+        add(end, p[j] + v[j] * (start - t[j]), v[j], np.zeros(3))
+        if j < n - 1:  # via blend at waypoint j + 1
+            acc = (v[j + 1] - v[j]) / tb
+            add(float(t[j + 1]) + 0.5 * tb, p[j] + v[j] * (end - t[j]), v[j], 0.5 * acc)
     breaks[-1] = float(t[-1])
     return PiecewisePolynomial.from_pieces(np.array(breaks), np.array(coeffs))

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from models._arrays import readonly
-from planner.tasks.blends import blend_json, parabolic_blend_path
+from planner.tasks.blends import blend_json, corner_blend_path, parabolic_blend_path
 from planner.tasks.checks import bad, check_derivative, numeric_array, positive
 from planner.tasks.curves import Curve, polyline
 from planner.tasks.fourier import FourierSeries
@@ -170,4 +170,34 @@ class Task(Curve):
             description=f"{self.name} through its waypoints with parabolic blends",
             spec=spec,
             param_values={**self.param_values, "blend_time": tb},
+        )
+
+    def with_corner_blends(self, blend_time: float) -> Task:
+        """Conventional-planning version on the task's own clock: the raw path's corners
+        joined by straight segments with parabolic blends of ``blend_time`` [s] (in the
+        periodic time) at the interior corners
+        (:func:`~planner.tasks.blends.corner_blend_path`), time-warped like the task.
+
+        Same geometry (the raw path), same time per side, same start and stop as the task:
+        a ramped task's conventional path starts and stops at rest with the task's ramp, an
+        unramped one starts and ends moving as the task does. For periodic (Fourier) tasks
+        with waypoints only; others are returned unchanged. ``spec`` stays the task's
+        (the path derives from it and ``blend_time``).
+        """
+        if self.fourier is None or self.waypoints is None:
+            return self
+        t_task = np.asarray(self.waypoints[0], dtype=np.float64)
+        corners = self.raw.evaluate(t_task)  # the raw path's corners (offsets)
+        warp = self.time_warp
+        t_base = t_task if warp is None else warp.derivatives(t_task)[0]
+        t_base = t_base - t_base[0]
+        path = corner_blend_path(t_base, corners, blend_time)
+        return replace(
+            self,
+            name=f"{self.name}/corner-blends",
+            reference=path if warp is None else warp.apply(path),
+            period=None,
+            fourier=None,
+            description=f"{self.name}: its corners with parabolic blends, on the task's clock",
+            param_values={**self.param_values, "blend_time": float(blend_time)},
         )
