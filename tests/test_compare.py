@@ -40,7 +40,7 @@ options = { no_such_option = 1 }
 
 [[claims]]
 text = "UDMP tracks better"
-metric = "ee_error_rms"
+metric = "own_error_rms"
 method = "udmp cf"
 less_than = "pseudoinverse"
 
@@ -126,8 +126,8 @@ def test_claims_evaluated(report):
     assert fault["holds"] is True
     track = by_text["UDMP tracks better"]
     assert track["holds"] in (True, False)
-    a = res.rows["udmp cf"]["sim_metrics"]["ee_error_rms"]
-    b = res.rows["pseudoinverse"]["sim_metrics"]["ee_error_rms"]
+    a = res.rows["udmp cf"]["sim_metrics"]["own_error_rms"]
+    b = res.rows["pseudoinverse"]["sim_metrics"]["own_error_rms"]
     assert track["holds"] == (a < b)
 
 

@@ -33,8 +33,12 @@ __all__ = [
 TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("plan_time_s", "solve_time", "stats"),
     ("plan_peak/limit", "thrust_peak_ratio_max", "plan"),
-    ("ee_rms_m", "ee_error_rms", "sim"),
-    ("ee_max_m", "ee_error_max", "sim"),
+    ("plan_task_rms_m", "ee_error_rms", "plan"),
+    ("own_rms_m", "own_error_rms", "sim"),
+    ("own_max_m", "own_error_max", "sim"),
+    ("path_rms_m", "path_error_rms", "sim"),
+    ("path_max_m", "path_error_max", "sim"),
+    ("task_rms_m", "task_error_rms", "sim"),
     ("energy_J", "energy", "sim"),
     ("drag_int_Ns", "drag_norm_integral", "sim"),
     ("peak/limit", "thrust_peak_ratio_max", "sim"),
@@ -171,6 +175,7 @@ def report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> s
     errs = [(k, r["error"]) for k, r in rows.items() if r.get("error")]
     if errs:
         out += ["", "failures:"] + [f"  {k}: {e}" for k, e in errs]
+    out += _weights_lines(rows)
     if claims:
         out += ["", "paper's claims in this run:"]
         for c in claims:
@@ -179,8 +184,12 @@ def report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> s
     out += [
         "",
         "columns: plan_time_s planning wall time [s]; plan_peak/limit the plan's "
-        "feedforward peak |F|/limit; ee_rms_m, ee_max_m closed-loop end-effector error "
-        "[m]; energy_J electrical energy [J]; drag_int_Ns int |D w| dt [N s]; peak/limit "
+        "feedforward peak |F|/limit; plan_task_rms_m the plan's end-effector RMS distance "
+        "from the task reference (before any flight) [m]; closed loop [m]: own_rms_m, "
+        "own_max_m error against the method's own plan (the fair tracking figure), "
+        "path_rms_m, path_max_m distance to the task's geometric path (any timing), "
+        "task_rms_m error against the task reference at the same time; "
+        "energy_J electrical energy [J]; drag_int_Ns int |D w| dt [N s]; peak/limit "
         "delivered peak |F|/limit; t_sat_s time any healthy actuator's command is "
         "saturated [s]; t_lim_s time any healthy actuator delivers its physical limit "
         "(within 1 %) [s], n_lim how often (episodes, all actuators); "
@@ -188,6 +197,21 @@ def report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> s
         "[m/s]; wall/sim simulation wall time / simulated time.",
     ]
     return "\n".join(out)
+
+
+def _weights_lines(rows: dict) -> list[str]:
+    """The UDMP weights ``h_i`` each method planned with (its plan stats), if any."""
+    lines = []
+    for label, r in rows.items():
+        st = r.get("plan_stats") or {}
+        if st.get("weights"):
+            h = ", ".join(f"{v:.3g}" for v in st["weights"])
+            freq = st.get("weight_frequencies_hz") or []
+            hz = f" (vehicle {freq[0]:.3g} Hz, arm {freq[1]:.3g} Hz)" if len(freq) == 2 else ""
+            lines.append(f"  {label}: h = [{h}]  {st.get('weights_basis', '')}{hz}")
+    if not lines:
+        return []
+    return ["", "weights h_i of the weighted pseudoinverses (per coordinate):", *lines]
 
 
 def jsonable(x: Any) -> Any:

@@ -7,6 +7,11 @@ The report folder gets ``report.txt`` (the printed table and the claims), ``repo
 robot at 6 instants of every method's plan, one row per method, bodies in contact in
 magenta). A method that fails (planning or simulation) is a row with status
 ``failed`` (or ``sim-failed``) and its error message, not a crash.
+
+Every row carries the three end-effector errors of :mod:`planner.comparison.tracking`
+(against its own plan, the geometric path, the task reference). A method row may
+override the scenario's faults, actuator limits, controller and gains; the closed loops
+are built once per distinct (limits, controller).
 """
 
 from __future__ import annotations
@@ -17,6 +22,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
+import numpy as np
+
+from models.dynamics import Dynamics
 from models.robot import Robot
 from planner.api import plan as plan_task
 from planner.comparison.report import (
@@ -26,11 +34,13 @@ from planner.comparison.report import (
     report_text,
     write_report_files,
 )
-from planner.comparison.scenarios import Scenario, load_scenario
+from planner.comparison.scenarios import Scenario, load_scenario, method_spec
+from planner.comparison.tracking import plan_errors, rollout_errors
 from planner.drawing import posture_strip
 from planner.plan_result import Plan
 from planner.plots import plot_all, series_from
 from planner.simulation import ClosedLoop, Rollout
+from planner.tasks import Task, load_task
 
 __all__ = ["POSTURES", "Comparison", "run_comparison"]
 
@@ -93,24 +103,13 @@ def run_comparison(
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     robot = scn.load_robot()
     faults = robot.normalize_faults(scn.faults)
-    sim_opts = dict(scn.simulation)
-    loop = None
-    if simulate:
-        loop = ClosedLoop(
-            robot,
-            model_error=scn.model_error,
-            seed=scn.seed,
-            thrusters=scn.thrusters,
-            dt=sim_opts.get("dt", 0.002),
-            control_dt=sim_opts.get("control_dt", 0.01),
-            allocation_backend=sim_opts.get("allocation_backend", "osqp"),
-        )
+    loops = _Loops(scn) if simulate else None
     rows: dict[str, dict] = {}
     plans: dict[str, Plan] = {}
     rollouts: dict[str, Rollout] = {}
     for spec in _method_specs(scn, methods):
         label = spec["label"]
-        run = _run_method(spec, scn, robot, faults, loop)
+        run = _run_method(spec, scn, robot, loops)
         rows[label] = run.row
         if run.plan is not None:
             plans[label] = run.plan
@@ -152,52 +151,101 @@ def _method_specs(scn: Scenario, methods: list[str] | None) -> list[dict]:
     keep = []
     for m in methods:
         found = [s for s in specs if m in (s["label"], s["method"])]
-        keep += found or [{"method": m, "label": m, "options": {}}]
+        keep += found or [method_spec(m)]
     return keep
 
 
-def _run_method(
-    spec: dict, scn: Scenario, robot: Robot, faults: list, loop: ClosedLoop | None
-) -> _MethodRun:
-    """Plan one method (and fly it if ``loop``); a failure is the row's status."""
+class _Loops:
+    """The scenario's closed loops, one per (actuator limits, controller), built on use."""
+
+    def __init__(self, scn: Scenario) -> None:
+        self._scn = scn
+        self._built: dict[tuple, ClosedLoop] = {}
+
+    def get(self, robot: Robot, controller: str) -> ClosedLoop:
+        key = (np.asarray(robot.actuator_limits).tobytes(), controller)
+        if key not in self._built:
+            sim = self._scn.simulation
+            self._built[key] = ClosedLoop(
+                robot,
+                model_error=self._scn.model_error,
+                seed=self._scn.seed,
+                thrusters=self._scn.thrusters,
+                dt=sim.get("dt", 0.002),
+                control_dt=sim.get("control_dt", 0.01),
+                allocation_backend=sim.get("allocation_backend", "osqp"),
+                controller=controller,
+            )
+        return self._built[key]
+
+
+def _anchored_task(scn: Scenario, plan: Plan) -> Task:
+    """The scenario's task placed where the plan placed it (its reference at t = 0)."""
+    task = load_task(scn.task)
+    return task.anchored(plan.ee_ref[0] - task.reference.position(0.0)[0])
+
+
+def _run_method(spec: dict, scn: Scenario, robot: Robot, loops: _Loops | None) -> _MethodRun:
+    """Plan one method (and fly it if ``loops``); a failure is the row's status.
+
+    The row's own ``faults``, ``actuator_limits``, ``controller`` and ``gains`` replace the
+    scenario's where given.
+    """
     row: dict[str, Any] = {
         "method": spec["method"],
         "options": spec["options"],
         "status": "ok",
         "error": None,
     }
+    overrides = {k: spec.get(k) for k in ("faults", "actuator_limits", "controller", "gains")}
+    row["overrides"] = {k: v for k, v in overrides.items() if v is not None}
+    sim_opts = scn.simulation
+    controller = spec.get("controller") or sim_opts.get("controller", "computed-torque")
     t0 = time.perf_counter()
     try:
+        if spec.get("actuator_limits"):
+            robot = robot.with_actuator_limits(spec["actuator_limits"])
+        fault_list = scn.faults if spec.get("faults") is None else spec["faults"]
+        faults = robot.normalize_faults(fault_list)
         pl = plan_task(
             robot,
             scn.task,
             method=spec["method"],
             faults=faults,
             options=spec["options"] or None,
+            start_state=scn.start_state,
             dynamics=None,
         )
     except Exception as e:
         row.update(status="failed", error=f"plan: {type(e).__name__}: {e}")
         return _MethodRun(row, None, None)
     row["plan_time"] = time.perf_counter() - t0
-    row["plan_metrics"] = pl.metrics
+    task = _anchored_task(scn, pl)
+    row["plan_metrics"] = {**pl.metrics, **plan_errors(task, pl.ee)}
     row["plan_stats"] = dict(pl.stats)
     row["plan_stats"].setdefault("solve_time", row["plan_time"])
-    if loop is None:
+    if loops is None:
         return _MethodRun(row, pl, None)
-    sim_opts = scn.simulation
     try:
+        loop = loops.get(robot, controller)
         ro = loop.run(
             pl,
             faults=faults,
             noise=scn.noise,
-            gains=sim_opts.get("gains"),
+            gains=spec.get("gains") or sim_opts.get("gains"),
             duration=sim_opts.get("duration"),
         )
     except Exception as e:
         row.update(status="sim-failed", error=f"simulate: {type(e).__name__}: {e}")
         return _MethodRun(row, pl, None)
-    row["sim_metrics"] = ro.metrics
+    row["sim_metrics"] = {**ro.metrics, **_flight_errors(loop.nominal, task, ro)}
     if ro.metrics.get("diverged"):
         row["status"] = "diverged"
     return _MethodRun(row, pl, ro)
+
+
+def _flight_errors(dyn: Dynamics, task: Task, ro: Rollout) -> dict[str, float]:
+    """:func:`~planner.comparison.tracking.rollout_errors` of a flight (NaN if diverged)."""
+    if not np.all(np.isfinite(ro.ee)):
+        return {}
+    return rollout_errors(dyn, task, ro.t, ro.q_ref, ro.ee)

@@ -24,13 +24,20 @@ A *scenario* is a TOML file (the named ones ship in the package's ``scenarios`` 
     method = "udmp-closed-form"
     label = "udmp (case I)"
     options = {case = 1}
+    [[methods]]                          # a method row may override, for itself only:
+    method = "udmp-closed-form"          # faults, actuator_limits (merged over the
+    label = "case 3, saturation law"     # scenario's), controller, gains
+    actuator_limits = {T7 = [-150.0, 150.0]}
+    controller = "saturation"            # computed-torque (default) | saturation
     [[claims]]                           # the paper's qualitative claims, checked in the run
     text = "UDMP uses less electrical energy than the pseudoinverse"
     metric = "energy"                    # a rollout metric, or "plan.<metric>"
     method = "udmp-closed-form"          # a method label
     less_than = "pseudoinverse"          # another label ... or: at_most = <number>
 
-Unknown keys are errors (the message lists the allowed ones).
+``start_state = {q = [...], w = [...]}`` (optional) starts every plan and flight there
+(default: the robot's home pose at rest). Unknown keys are errors (the message lists the
+allowed ones).
 """
 
 from __future__ import annotations
@@ -48,7 +55,7 @@ from models.errors import InvalidRequestError, UnknownNameError
 from models.robot import Robot
 from models.robot_file import load_robot
 
-__all__ = ["Scenario", "list_scenarios", "load_scenario"]
+__all__ = ["Scenario", "list_scenarios", "load_scenario", "method_spec"]
 
 _SCENARIO_KEYS = {
     "name",
@@ -65,9 +72,10 @@ _SCENARIO_KEYS = {
     "methods",
     "claims",
     "reference",
+    "start_state",
 }
-_SIM_KEYS = {"dt", "control_dt", "duration", "allocation_backend", "gains"}
-_METHOD_KEYS = {"method", "label", "options"}
+_SIM_KEYS = {"dt", "control_dt", "duration", "allocation_backend", "gains", "controller"}
+_METHOD_KEYS = {"method", "label", "options", "faults", "actuator_limits", "controller", "gains"}
 _CLAIM_KEYS = {"text", "metric", "method", "less_than", "at_most", "at_least"}
 
 
@@ -90,6 +98,7 @@ class Scenario:
     claims: tuple[dict, ...] = ()
     reference: str = ""
     source: str = ""
+    start_state: dict | None = None
 
     def load_robot(self) -> Robot:
         """The robot with the scenario's actuator-limit overrides."""
@@ -159,10 +168,7 @@ def load_scenario(name_or_path: str | os.PathLike | Mapping) -> Scenario:
         robot=str(data["robot"]),
         task=data["task"],
         methods=tuple(methods),
-        faults=tuple(
-            (f["actuator"], float(f["time"])) if isinstance(f, Mapping) else tuple(f)
-            for f in data.get("faults", [])
-        ),
+        faults=_faults(data.get("faults", [])),
         actuator_limits=dict(data["actuator_limits"]) if data.get("actuator_limits") else None,
         noise=noise,
         model_error=float(me),
@@ -172,6 +178,7 @@ def load_scenario(name_or_path: str | os.PathLike | Mapping) -> Scenario:
         claims=tuple(claims),
         reference=str(data.get("reference", "")),
         source=source,
+        start_state=dict(data["start_state"]) if data.get("start_state") else None,
     )
 
 
@@ -197,8 +204,31 @@ def _read(s: str) -> tuple[dict, str]:
     return data, str(path)
 
 
+def _faults(entries: Any) -> tuple:
+    """``[{actuator, time}, ...]`` (or pairs) as ``((actuator, time [s]), ...)``."""
+    return tuple(
+        (f["actuator"], float(f["time"])) if isinstance(f, Mapping) else tuple(f) for f in entries
+    )
+
+
+def method_spec(method: str, **overrides: Any) -> dict:
+    """A method row: ``{"method", "label", "options", "faults", "actuator_limits",
+    "controller", "gains"}``; the last four None mean the scenario's."""
+    spec = {
+        "method": method,
+        "label": method,
+        "options": {},
+        "faults": None,
+        "actuator_limits": None,
+        "controller": None,
+        "gains": None,
+    }
+    spec.update(overrides)
+    return spec
+
+
 def _methods(tables: Any) -> list[dict]:
-    """``[[methods]]`` as ``{"method", "label", "options"}`` dicts with unique labels."""
+    """``[[methods]]`` as :func:`method_spec` dicts with unique labels."""
     methods = []
     for i, m in enumerate(tables):
         if not isinstance(m, Mapping) or "method" not in m:
@@ -208,11 +238,15 @@ def _methods(tables: Any) -> list[dict]:
             )
         _check_keys(m, _METHOD_KEYS, f"scenario.methods[{i}]")
         methods.append(
-            {
-                "method": m["method"],
-                "label": m.get("label", m["method"]),
-                "options": dict(m.get("options", {})),
-            }
+            method_spec(
+                m["method"],
+                label=m.get("label", m["method"]),
+                options=dict(m.get("options", {})),
+                faults=_faults(m["faults"]) if "faults" in m else None,
+                actuator_limits=dict(m["actuator_limits"]) if "actuator_limits" in m else None,
+                controller=m.get("controller"),
+                gains=dict(m["gains"]) if "gains" in m else None,
+            )
         )
     labels = [m["label"] for m in methods]
     if len(set(labels)) != len(labels):
