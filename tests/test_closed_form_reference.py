@@ -12,7 +12,8 @@ The frozen plans pin the options of their time: every case runs with
 UDMP's former damping-ratio weights and posture gain; issue 13 changed these defaults).
 ``line-udmp-start`` was re-frozen after issue 13 fixed the start velocity of the closed
 forms (``q' = B w0``; both implementations had solved ``B q' = w0``), the only case with a
-start velocity.
+start velocity; the four ODIN cases after issue 13 changed the ODIN preset's buoyancy (1.2 %
+-> 0.2 N). Both with ``benchmarks/closed_form.py --freeze PATH --only CASE ...``.
 """
 
 from __future__ import annotations
@@ -36,11 +37,8 @@ TOL = {"frozen_plan": 1e-9}
 TOL_ROUNDING = {
     # undamped, W_2 on the arm's rank-2 Jacobian: q moves 1.6e-6 (measured 6e-8 here)
     "ramp-udmp-undamped": {"q": 1e-5, "w": 1e-5, "w_dot": 1e-5, "F": 1e-5},
-    # hovering between the ODIN moves the four vertical thrusters carry equal forces, and
-    # eq. (35) decides approaching / departing from |dH/dF| values that differ by 1e-18:
-    # F moves 1.9e-4 (relative) in odin-udmp; measured 1.9e-4 here for both
-    "odin-pi": {"F": 1e-3},
-    "odin-udmp": {"F": 1e-3},
+    # (the ODIN cases were rounding-decided with the former 1.2 % buoyancy, F 1.9e-4; with
+    # the 0.2 N of issue 13 they are not: F moves 3.7e-13 under the perturbation)
 }
 
 

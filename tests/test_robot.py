@@ -55,6 +55,30 @@ def test_paper_uvms_neutral_buoyancy(paper_robot):
         assert np.linalg.norm(R @ G[:3]) < 1e-3  # N (of 11 kN weight), in NED
 
 
+def test_odin_trim_fits_the_voltages_of_fig14():
+    """ODIN is "slightly positively buoyant" [paper 4.2] and its simulated thruster voltages
+    stay within +-2 V [paper fig. 14]. Hovering level, the thrusters hold the restoring
+    force (eq. 29 allocation); with T2 failed (sec. 4.3) T1 and T3 carry half the net
+    buoyancy each. The Healey steady state of those loads must stay under 2 V."""
+    from models.thrusters import HealeyThruster, ThrusterParams
+    from problems.allocation.closed_form import allocate_closed_form
+
+    odin = models.load_robot("odin")
+    dyn = models.Dynamics(odin, drag=False)
+    net = (odin.water_density * odin.vehicle.volume - odin.vehicle.mass) * odin.gravity
+    assert 0.0 < net < 1.0  # N: positive, and slight (0.2 N)
+    tau = dyn.restoring(np.array(odin.home_q))  # generalised force the thrusters cancel
+    thrusters = HealeyThruster(ThrusterParams.preset("odin-27n"), odin.n_thrusters)
+    for failed in ((), (1,)):  # healthy; T2 failed
+        mask = np.ones(odin.n_actuators)
+        mask[list(failed)] = 0.0
+        F, unmet = allocate_closed_form(odin.allocation_matrix, tau, mask)
+        assert np.abs(unmet).max() < 1e-9
+        voltage = thrusters.steady_state(F).voltage
+        assert np.abs(voltage).max() < 2.0, (failed, F, voltage)
+    assert np.abs(F[[0, 2]]).min() == pytest.approx(net / 2, rel=1e-6)
+
+
 def test_allocation_matrix_structure(paper_robot):
     E = paper_robot.allocation_matrix
     assert E.shape == (9, 11)

@@ -11,7 +11,7 @@ import models
 from models.errors import InvalidRequestError, UVMSPlannerError
 from planner.comparison.report import jsonable
 from planner.plan_result import Plan
-from planner.simulation import CONTROLLERS, THRUSTER_MODELS, simulate
+from planner.simulation import CONTROLLERS, NOISE_PRESETS, THRUSTER_MODELS, simulate
 
 __all__ = ["HELP", "add_arguments", "run"]
 
@@ -24,7 +24,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("plan", help="plan file (.npz, written by `uvms-plan plan`)")
     parser.add_argument("--robot", help="robot preset or file (default: the plan's robot)")
     parser.add_argument(
-        "--noise", default=None, help="'paper' or JSON {channel: [mean, std]} (default: none)"
+        "--noise",
+        default=None,
+        help="a preset (paper = paper-7.3, paper-4.3, paper-6.2) or JSON {channel: [mean, std]} "
+        "(default: none)",
     )
     parser.add_argument("--model-error", type=float, default=0.0)
     parser.add_argument("--seed", type=int, default=0)
@@ -50,12 +53,13 @@ def run(args: argparse.Namespace) -> int:
         plan = Plan.load(args.plan)
         robot = models.load_robot(args.robot or plan.robot_name)
         noise = args.noise
-        if noise and noise != "paper":
+        if noise and noise not in NOISE_PRESETS:
             try:
                 noise = json.loads(noise)
             except json.JSONDecodeError as e:
                 raise InvalidRequestError(
-                    f"--noise: not 'paper' nor JSON: {e}", field="noise"
+                    f"--noise: not a preset ({', '.join(NOISE_PRESETS)}) nor JSON: {e}",
+                    field="noise",
                 ) from None
         faults = json.loads(args.faults) if args.faults else None
         ro = simulate(

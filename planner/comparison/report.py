@@ -207,7 +207,8 @@ def _weights_lines(rows: dict) -> list[str]:
         if st.get("weights"):
             h = ", ".join(f"{v:.3g}" for v in st["weights"])
             freq = st.get("weight_frequencies_hz") or []
-            hz = f" (vehicle {freq[0]:.3g} Hz, arm {freq[1]:.3g} Hz)" if len(freq) == 2 else ""
+            parts = [f"{k} {f:.3g} Hz" for k, f in zip(("vehicle", "arm"), freq) if f == f]
+            hz = f" ({', '.join(parts)})" if parts else ""
             lines.append(f"  {label}: h = [{h}]  {st.get('weights_basis', '')}{hz}")
     if not lines:
         return []

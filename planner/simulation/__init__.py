@@ -18,13 +18,14 @@ module             holds
 
 from planner.simulation.gains import default_gains, saturation_constants
 from planner.simulation.loop import CONTROLLERS, ClosedLoop, simulate
-from planner.simulation.noise import NOISE_CHANNELS, PAPER_NOISE
+from planner.simulation.noise import NOISE_CHANNELS, NOISE_PRESETS, PAPER_NOISE
 from planner.simulation.plant import THRUSTER_MODELS
 from planner.simulation.rollout import Rollout, rollout_metrics
 
 __all__ = [
     "CONTROLLERS",
     "NOISE_CHANNELS",
+    "NOISE_PRESETS",
     "PAPER_NOISE",
     "THRUSTER_MODELS",
     "ClosedLoop",

@@ -1,8 +1,8 @@
 """Sensor noise of the closed loop: seeded Gaussian noise added to the measured ``(q, w)``.
 
-A request names it ``None``, ``"paper"`` (:data:`PAPER_NOISE`) or ``{channel: (mean,
-std)}`` with the channels of :data:`NOISE_CHANNELS` (units there; degrees are converted
-to radians here).
+A request names it ``None``, a preset of :data:`NOISE_PRESETS` (``"paper"`` is
+:data:`PAPER_NOISE`, the section-7.3 noise) or ``{channel: (mean, std)}`` with the
+channels of :data:`NOISE_CHANNELS` (units there; degrees are converted to radians here).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 from models.errors import InvalidRequestError, UnknownNameError
 from models.robot import Robot
 
-__all__ = ["NOISE_CHANNELS", "PAPER_NOISE", "SensorNoise"]
+__all__ = ["NOISE_CHANNELS", "NOISE_PRESETS", "PAPER_NOISE", "SensorNoise"]
 
 #: channel -> (unit, how it enters): noise is added to the measured state.
 NOISE_CHANNELS = MappingProxyType(
@@ -38,6 +38,23 @@ PAPER_NOISE: Mapping[str, tuple[float, float]] = MappingProxyType(
         "position": (1e-3, 1e-3),
         "angle_deg": (0.01, 0.05),
         "joint_deg": (0.01, 0.05),
+    }
+)
+
+
+#: The paper's noise per experiment, by name: ``"paper"`` / ``"paper-7.3"`` (the unified
+#: square, :data:`PAPER_NOISE`); ``"paper-4.3"`` (ODIN's moves: 2 mm mean / 1.5 mm std on
+#: positions, 0.15 deg / 0.15 deg on attitude; the joints' channel is empty, ODIN has no
+#: arm); ``"paper-6.2"`` (the drag-minimisation line: 1 mm / 1 mm, 0.1 deg / 0.1 deg,
+#: joints 0.01 deg / 0.01 deg).
+NOISE_PRESETS: Mapping[str, Mapping[str, tuple[float, float]]] = MappingProxyType(
+    {
+        "paper": PAPER_NOISE,
+        "paper-7.3": PAPER_NOISE,
+        "paper-4.3": MappingProxyType({"position": (2e-3, 1.5e-3), "angle_deg": (0.15, 0.15)}),
+        "paper-6.2": MappingProxyType(
+            {"position": (1e-3, 1e-3), "angle_deg": (0.1, 0.1), "joint_deg": (0.01, 0.01)}
+        ),
     }
 )
 
@@ -66,7 +83,7 @@ class SensorNoise:
         Raises
         ------
         UnknownNameError
-            A preset other than ``"paper"``.
+            A preset not in :data:`NOISE_PRESETS`.
         InvalidRequestError
             An unknown channel, or a pair that is not ``(finite mean, std >= 0)``.
         """
@@ -75,13 +92,13 @@ class SensorNoise:
         if noise is None:
             return cls(mean, std, {})
         if isinstance(noise, str):
-            if noise != "paper":
+            if noise not in NOISE_PRESETS:
                 raise UnknownNameError(
-                    f"noise: unknown preset {noise!r}; available: ['paper'] or a dict of "
-                    f"channel -> (mean, std) with channels {list(NOISE_CHANNELS)}",
+                    f"noise: unknown preset {noise!r}; available: {list(NOISE_PRESETS)} or a "
+                    f"dict of channel -> (mean, std) with channels {list(NOISE_CHANNELS)}",
                     field="noise",
                 )
-            noise = PAPER_NOISE
+            noise = NOISE_PRESETS[noise]
         if not isinstance(noise, Mapping):
             raise InvalidRequestError("noise: must be None, 'paper' or a dict", field="noise")
         d2r = np.pi / 180.0

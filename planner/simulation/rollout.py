@@ -108,7 +108,9 @@ def rollout_metrics(ro: Rollout, plant_mask: np.ndarray | None = None) -> dict:
     ``delivered_at_limit_time`` [s] and ``delivered_at_limit_count`` (how long and how
     often -- separate episodes -- the *delivered* force sat at the physical limit,
     ``|F_delivered| >= (1 - 1e-2) |limit|``, healthy actuators only), with
-    ``delivered_at_limit_time_total`` (any actuator) and ``delivered_at_limit_count_total``.
+    ``delivered_at_limit_time_total`` (any actuator) and ``delivered_at_limit_count_total``;
+    ``motor_voltage_abs_max`` [V] (largest thruster motor voltage magnitude; NaN when the
+    thruster model has no voltage).
     """
     return metrics_of({f.name: getattr(ro, f.name) for f in fields(ro)}, plant_mask)
 
@@ -118,7 +120,8 @@ def metrics_of(rollout_fields: Mapping[str, Any], plant_mask: np.ndarray | None 
 
     ``rollout_fields`` maps the field names (``t``, ``ee``, ``ee_ref``, ``power``,
     ``motor_current``, ``F_cmd``, ``F_delivered``, ``mask``, ``drag``, ``w``, ``w_dot``,
-    ``actuator_names``, ``actuator_limits``; others are ignored) to their values.
+    ``actuator_names``, ``actuator_limits``; ``motor_voltage`` if there; others are
+    ignored) to their values.
     """
     r = rollout_fields
     t, w, w_dot, drag, ctrl_mask = r["t"], r["w"], r["w_dot"], r["drag"], r["mask"]
@@ -176,4 +179,6 @@ def metrics_of(rollout_fields: Mapping[str, Any], plant_mask: np.ndarray | None 
         "failed_delivered_max": failed_max,
         "command_outside_bounds": float(max(0.0, np.nanmax(over))),
     }
+    V = np.abs(np.asarray(r.get("motor_voltage", np.full(1, np.nan)), dtype=float))
+    m["motor_voltage_abs_max"] = float(np.nanmax(V)) if np.isfinite(V).any() else float("nan")
     return m
