@@ -129,14 +129,45 @@ def _metric(row: dict, metric: str) -> Any:
     return (row.get("sim_metrics") or {}).get(metric)
 
 
-def check_claims(scn: Scenario, rows: dict) -> list[dict]:
-    """``[{"text", "holds", "detail"}]`` per claim of ``scn`` on the method ``rows``.
+def _array_difference(c: dict, plans: dict, rollouts: dict) -> tuple[bool | None, str]:
+    """A ``differs_from`` claim: the largest ``|a - b|`` of two plans' arrays
+    (``plan.F``, ...) or two flights' (``F_cmd``, ...)."""
+    on_plan = c["metric"].startswith("plan.")
+    source = plans if on_plan else rollouts
+    a, b = source.get(c["method"]), source.get(c["differs_from"])
+    if a is None or b is None:
+        missing = c["method"] if a is None else c["differs_from"]
+        return None, f"method {missing!r} has no {'plan' if on_plan else 'flight'} in this run"
+    name = c["metric"][5:] if on_plan else c["metric"]
+    x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+    if x.shape != y.shape:
+        return None, f"{c['metric']}: the plans' grids differ ({x.shape} vs {y.shape})"
+    diff = np.abs(x - y)
+    k, j = np.unravel_index(int(np.argmax(diff)), diff.shape)
+    d = float(diff[k, j])
+    holds = d >= float(c["at_least"]) if "at_least" in c else d <= float(c["at_most"])
+    bound = f"at least {c['at_least']}" if "at_least" in c else f"at most {c['at_most']}"
+    return holds, (
+        f"max |{c['metric']} {c['method']} - {c['differs_from']}| = {d:.4g} at t = "
+        f"{float(a.t[k]):.3g} s, column {j} ({bound})"
+    )
+
+
+def check_claims(
+    scn: Scenario, rows: dict, plans: dict | None = None, rollouts: dict | None = None
+) -> list[dict]:
+    """``[{"text", "holds", "detail"}]`` per claim of ``scn`` on the method ``rows``
+    (and, for ``differs_from`` claims, their ``plans`` and ``rollouts`` by label).
 
     ``holds`` is ``None`` where a method or its metric is not in this run (failed, or
     plans only), with the reason in ``detail``.
     """
     out = []
     for c in scn.claims:
+        if "differs_from" in c:
+            holds, detail = _array_difference(c, plans or {}, rollouts or {})
+            out.append({"text": c["text"], "holds": holds, "detail": detail})
+            continue
         row = rows.get(c["method"])
         v = _metric(row, c["metric"]) if row else None
         holds, detail = None, ""

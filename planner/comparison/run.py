@@ -117,7 +117,7 @@ def run_comparison(
             rollouts[label] = run.rollout
 
     table = method_table(rows)
-    claims = check_claims(scn, rows)
+    claims = check_claims(scn, rows, plans, rollouts)
     text = report_text(scn, table, claims, rows)
     files: list[str] = []
     if out_dir is not None:

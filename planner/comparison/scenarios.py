@@ -34,6 +34,13 @@ A *scenario* is a TOML file (the named ones ship in the package's ``scenarios`` 
     metric = "energy"                    # a rollout metric, or "plan.<metric>"
     method = "udmp-closed-form"          # a method label
     less_than = "pseudoinverse"          # another label ... or: at_most = <number>
+    [[claims]]                           # two plans' arrays: metric "plan.F" (or q, w,
+    text = "the weights change the allocation"  # w_dot; a flight's: F_cmd, F_delivered,
+    metric = "plan.F"                    # q, w), holds when the largest difference
+    method = "case3"                     # max |a - b| is at least at_least (or at most
+                                         # at_most)
+    differs_from = "case3-no-weights"
+    at_least = 1.0
 
 ``start_state = {q = [...], w = [...]}`` (optional) starts every plan and flight there
 (default: the robot's home pose at rest). Unknown keys are errors (the message lists the
@@ -75,8 +82,10 @@ _SCENARIO_KEYS = {
     "start_state",
 }
 _SIM_KEYS = {"dt", "control_dt", "duration", "allocation_backend", "gains", "controller"}
+#: Plan and flight arrays a ``differs_from`` claim may compare.
+_PLAN_ARRAYS = {"plan.F", "plan.q", "plan.w", "plan.w_dot", "F_cmd", "F_delivered", "q", "w"}
 _METHOD_KEYS = {"method", "label", "options", "faults", "actuator_limits", "controller", "gains"}
-_CLAIM_KEYS = {"text", "metric", "method", "less_than", "at_most", "at_least"}
+_CLAIM_KEYS = {"text", "metric", "method", "less_than", "at_most", "at_least", "differs_from"}
 
 
 @dataclass(frozen=True)
@@ -268,6 +277,12 @@ def _claims(tables: Any) -> list[dict]:
                 f"scenario.claims[{i}]: needs text, metric, method and one of less_than, "
                 "at_most, at_least",
                 field=f"scenario.claims[{i}]",
+            )
+        if "differs_from" in c and c["metric"] not in _PLAN_ARRAYS:
+            raise InvalidRequestError(
+                f"scenario.claims[{i}].metric: a differs_from claim compares arrays, "
+                f"one of {sorted(_PLAN_ARRAYS)}; got {c['metric']!r}",
+                field=f"scenario.claims[{i}].metric",
             )
         claims.append(dict(c))
     return claims
