@@ -508,3 +508,63 @@ def test_workers_exit_when_the_batch_process_is_killed(tmp_path: Path) -> None:
         for c in children:
             if _alive(c):
                 os.kill(c, signal.SIGKILL)
+
+
+def _fake_nlp_result(out: Path, jid: str, F_scale: float, objective: float) -> None:
+    """A results-folder entry: a plan of constant thrust ``F_scale`` N on every thruster of
+    paper-uvms over 1 s (effort 8 F_scale^2 N^2 s) and its summary line."""
+    n, nd, p = 4, 9, 11
+    t = np.linspace(0.0, 1.0, n + 1)
+    plan = planner.Plan(
+        t=t,
+        q=np.zeros((n + 1, nd)),
+        w=np.zeros((n + 1, nd)),
+        w_dot=np.zeros((n + 1, nd)),
+        F=np.full((n, p), F_scale),
+        ee=np.zeros((n + 1, 3)),
+        ee_ref=np.zeros((n + 1, 3)),
+        method="udmp-nlp",
+        robot_name="paper-uvms",
+        stats={"objective": objective},
+    )
+    plan.save(out / f"{jid}.npz")
+    rec = batch.JobRecord(jid, "paper-uvms", "square", "udmp-nlp", "", "ok", None, 0.0, 0.0, "")
+    with open(out / "summary.jsonl", "a", encoding="utf-8") as fh:
+        fh.write(json.dumps(rec.to_json()) + "\n")
+
+
+def test_fault_pairs_keep_the_better_start_and_flag_local_minima(tmp_path: Path) -> None:
+    """Two starts per fault set: the lower NLP objective is kept (not the lower effort).
+    T1 alone ends above T1+T2 in objective from both starts: a worse local optimum (a
+    pair's feasible set is inside its single's), flagged; T3 alone costs more effort than
+    T3+T4 at a lower objective: flagged as effort, not optimum."""
+    jobs = fault_pairs.fault_pairs_jobs(task=SHORT_SQUARE, method="udmp-nlp")
+    assert len(jobs) == 2 * 37 and {j.id for j in jobs} >= {
+        "fp-T1-T2.ik",
+        "fp-none.udmp-closed-form",
+    }
+    assert jobs[1].request["options"] == {"initial_guess": "udmp-closed-form"}
+    for jid, F, obj in [
+        ("fp-none.ik", 10.0, 1.0),
+        ("fp-none.udmp-closed-form", 10.0, 1.0),
+        ("fp-T1.ik", 12.0, 9.0),  # higher effort, lower objective: kept
+        ("fp-T1.udmp-closed-form", 11.0, 9.5),
+        ("fp-T1-T2.ik", 11.5, 5.0),
+        ("fp-T3.ik", 14.0, 2.0),
+        ("fp-T3-T4.udmp-closed-form", 13.0, 3.0),
+    ]:
+        _fake_nlp_result(tmp_path, jid, F, obj)
+    rows = {r.id: r for r in fault_pairs.fault_pairs_table(tmp_path)}
+    t1 = rows["fp-T1"]
+    assert (t1.start, t1.starts, t1.objective) == ("ik", 2, 9.0)
+    assert t1.effort_ratio == pytest.approx(1.44)
+    assert (rows["fp-T3-T4"].start, rows["fp-T3-T4"].starts) == ("udmp-closed-form", 1)
+    assert rows["fp-T5"].status == "missing"
+    notes = fault_pairs.fault_pairs_notes(list(rows.values()))
+    assert len(notes) == 2
+    assert (
+        notes[0].startswith("T1 alone has a higher NLP objective") and "local optimum" in notes[0]
+    )
+    assert notes[1].startswith("T3 alone costs more effort") and "not what the NLP" in notes[1]
+    text = fault_pairs.format_fault_pairs(list(rows.values()))
+    assert "from 2 starts (ik, udmp-closed-form)" in text and text.count("note: ") == 2

@@ -34,6 +34,23 @@ Energy cost
 -----------
 ``effort_ratio = effort(faults) / effort(no fault)`` with
 ``effort = int sum_i F_i(t)^2 dt`` over the thrusters [N^2 s] (joint motors left out).
+
+Starts
+------
+The NLP finds local optima. With ``--method udmp-nlp`` every fault set is solved from
+several starts (``starts``, default :data:`NLP_STARTS`: the NLP's own kinematic guess
+and the closed-form UDMP plan; job ids ``fp-T1-T2.ik``, ``fp-T1-T2.udmp-closed-form``)
+and the table keeps the better: a converged plan before a failed one, then the lower NLP
+objective (the same problem from two starts), else the lower effort; ``start`` says which,
+``objective`` its value. The closed forms are deterministic: one start, plain ids.
+(A warm start from the no-fault optimum is not offered: requests carry no plan to start
+from.)
+
+:func:`fault_pairs_notes` flags a single fault that costs more than a pair containing
+it. Failing one more thruster only shrinks the feasible set, so a pair's optimal
+objective can never be below its single's: where it is, the single's solve stopped in a
+worse local optimum. Effort is not what the NLP minimises, so a pair may cost less
+effort than its single at a higher objective; the note says which it is.
 """
 
 from __future__ import annotations
@@ -53,13 +70,18 @@ from planner.batch.manifest import BatchJob, jobs_from_requests
 from planner.batch.results import read_summary
 
 __all__ = [
+    "NLP_STARTS",
     "FaultPairRow",
     "fault_pairs_jobs",
+    "fault_pairs_notes",
     "fault_pairs_table",
     "format_fault_pairs",
     "plot_fault_pairs",
     "write_fault_pairs_report",
 ]
+
+#: Starts of an NLP sweep (the NLP's ``initial_guess`` option).
+NLP_STARTS = ("ik", "udmp-closed-form")
 
 
 @dataclass(frozen=True)
@@ -92,6 +114,12 @@ class FaultPairRow:
         ``effort / effort(no fault)`` [-] (NaN if either is missing).
     error
         Error message of a failed job.
+    start
+        The start of the kept plan (``""`` for a single-start sweep).
+    starts
+        Number of starts whose job finished.
+    objective
+        The kept plan's NLP objective (NaN for closed forms).
     """
 
     id: str
@@ -106,6 +134,9 @@ class FaultPairRow:
     effort: float
     effort_ratio: float
     error: str = ""
+    start: str = ""
+    starts: int = 1
+    objective: float = math.nan
 
 
 def _fault_sets(names: list[str]) -> list[tuple[str, ...]]:
@@ -122,8 +153,10 @@ def fault_pairs_jobs(
     method: str = "udmp-closed-form",
     fault_time: float = 0.0,
     options: dict | None = None,
+    starts: tuple[str, ...] | None = None,
 ) -> list[BatchJob]:
-    """The jobs of the sweep (healthy, every single and every pair of thruster faults).
+    """The jobs of the sweep (healthy, every single and every pair of thruster faults),
+    each from every start (module docstring).
 
     Parameters
     ----------
@@ -137,6 +170,9 @@ def fault_pairs_jobs(
         Time the thrusters fail [s], >= 0.
     options
         Planner options for every job.
+    starts
+        ``initial_guess`` values of the NLP, one job per fault set and start (default
+        :data:`NLP_STARTS` for ``udmp-nlp``, none for the closed forms).
     """
     import models
 
@@ -146,22 +182,40 @@ def fault_pairs_jobs(
         )
     rob = models.load_robot(robot)
     names = list(rob.actuator_names[: rob.n_thrusters])
+    if starts is None:
+        starts = NLP_STARTS if method == "udmp-nlp" else ()
     requests = []
     for failed in _fault_sets(names):
-        req: dict[str, Any] = {
-            "id": _set_id(failed),
-            "robot": robot,
-            "task": task,
-            "method": method,
-        }
-        if failed:
-            req["faults"] = [
-                {"actuator": names.index(n), "time": float(fault_time)} for n in failed
-            ]
-        if options:
-            req["options"] = dict(options)
-        requests.append(req)
+        for start in starts or (None,):
+            req: dict[str, Any] = {
+                "id": _set_id(failed) if start is None else f"{_set_id(failed)}.{start}",
+                "robot": robot,
+                "task": task,
+                "method": method,
+            }
+            if failed:
+                req["faults"] = [
+                    {"actuator": names.index(n), "time": float(fault_time)} for n in failed
+                ]
+            opts = {**(options or {}), **({"initial_guess": start} if start else {})}
+            if opts:
+                req["options"] = opts
+            requests.append(req)
     return jobs_from_requests(requests, where="fault-pairs")
+
+
+def _candidates(summary: dict, set_id: str) -> list[tuple[str, str]]:
+    """``(job id, start)`` of a fault set's jobs in the summary: the plain id (one start)
+    or ``set_id.<start>`` for each start."""
+    found = [(jid, jid[len(set_id) + 1 :]) for jid in summary if jid.startswith(set_id + ".")]
+    return sorted(found) or [(set_id, "")]
+
+
+def _better(a: dict, b: dict) -> bool:
+    """Whether the measured plan ``a`` beats ``b`` (same fault set, other start)."""
+    if math.isfinite(a["objective"]) and math.isfinite(b["objective"]):
+        return a["objective"] < b["objective"]
+    return a["effort"] < b["effort"]
 
 
 def fault_pairs_table(
@@ -179,47 +233,47 @@ def fault_pairs_table(
     limits = np.asarray(rob.actuator_limits, dtype=float)[:p]  # (p, 2)
     E6 = np.asarray(rob.allocation_matrix, dtype=float)[:6, :p]  # vehicle rows
     summary = read_summary(out_dir)
-    raw = []
-    for failed in _fault_sets(names):
-        jid = _set_id(failed)
+
+    def measure(jid: str) -> tuple[str, dict | None, str]:
+        """``(status, values or None, error)`` of one job's plan."""
         rec = summary.get(jid)
         if rec is None or not rec.ok:
-            raw.append(
-                (
-                    jid,
-                    failed,
-                    "missing" if rec is None else rec.status,
-                    None,
-                    "" if rec is None else str((rec.error or {}).get("message", "")),
-                )
-            )
-            continue
+            err = "" if rec is None else str((rec.error or {}).get("message", ""))
+            return ("missing" if rec is None else rec.status), None, err
         try:
             plan = planner.Plan.load(Path(out_dir) / f"{jid}.npz")
         except PlanFileError as exc:
-            raw.append((jid, failed, "failed", None, str(exc)))
-            continue
+            return "failed", None, str(exc)
         F = np.asarray(plan.F)[:, :p]  # (N, p) thrusters
         dt = np.diff(plan.t)  # (N,)
         ratio = np.maximum(F / limits[:, 1], F / limits[:, 0])  # both limits: lo < 0 < hi
         over = ((F > limits[:, 1] * (1 + 1e-9)) | (F < limits[:, 0] * (1 + 1e-9))).any(axis=1)
-        raw.append(
-            (
-                jid,
-                failed,
-                "ok",
-                {
-                    "unmet_max": float(plan.stats.get("allocation_unmet_max", math.nan)),
-                    "peak": float(ratio.max()),
-                    "over": float((over * dt).sum()),
-                    "effort": float(np.sum(np.sum(F**2, axis=1) * dt)),
-                },
-                "",
-            )
+        return (
+            "ok",
+            {
+                "unmet_max": float(plan.stats.get("allocation_unmet_max", math.nan)),
+                "peak": float(ratio.max()),
+                "over": float((over * dt).sum()),
+                "effort": float(np.sum(np.sum(F**2, axis=1) * dt)),
+                "objective": float(plan.stats.get("objective", math.nan)),
+            },
+            "",
         )
-    base = next((v for jid, _, s, v, _ in raw if jid == "fp-none" and v is not None), None)
+
+    raw = []
+    for failed in _fault_sets(names):
+        set_id = _set_id(failed)
+        kept: tuple | None = None
+        tried = 0
+        for jid, start in _candidates(summary, set_id):
+            status, v, err = measure(jid)
+            tried += status != "missing"
+            if kept is None or (v is not None and (kept[3] is None or _better(v, kept[3]))):
+                kept = (set_id, failed, status, v, err, start)
+        raw.append((*kept, max(tried, 1)))
+    base = next((r[3] for r in raw if r[0] == "fp-none" and r[3] is not None), None)
     rows = []
-    for jid, failed, status, v, err in raw:
+    for jid, failed, status, v, err, start, tried in raw:
         if v is None:
             rows.append(
                 FaultPairRow(
@@ -235,6 +289,8 @@ def fault_pairs_table(
                     math.nan,
                     math.nan,
                     err,
+                    start,
+                    tried,
                 )
             )
             continue
@@ -262,9 +318,45 @@ def fault_pairs_table(
                 effort_ratio=v["effort"] / base["effort"]
                 if base and base["effort"] > 0
                 else math.nan,
+                start=start,
+                starts=tried,
+                objective=v["objective"],
             )
         )
     return rows
+
+
+def fault_pairs_notes(rows: list[FaultPairRow]) -> list[str]:
+    """One line per single fault that costs more than a pair containing it (effort, or
+    NLP objective: then the single's solve is a worse local optimum, module docstring)."""
+    single = {r.failed[0]: r for r in rows if len(r.failed) == 1 and r.status == "ok"}
+    notes = []
+    for r in rows:
+        if len(r.failed) != 2 or r.status != "ok":
+            continue
+        for name in r.failed:
+            s = single.get(name)
+            if s is None:
+                continue
+            if math.isfinite(s.objective) and s.objective > r.objective:
+                notes.append(
+                    f"{name} alone has a higher NLP objective ({s.objective:.4g}) than "
+                    f"{'+'.join(r.failed)} ({r.objective:.4g}), whose feasible set is "
+                    f"smaller: the {name} solve stopped in a worse local optimum "
+                    f"(starts tried: {s.starts})"
+                )
+            elif s.effort_ratio > r.effort_ratio:
+                why = (
+                    f"objective {s.objective:.4g} <= {r.objective:.4g}: effort is not what "
+                    "the NLP minimises"
+                    if math.isfinite(s.objective)
+                    else "closed-form plans, no optimum"
+                )
+                notes.append(
+                    f"{name} alone costs more effort ({s.effort_ratio:.4g}) than "
+                    f"{'+'.join(r.failed)} ({r.effort_ratio:.4g}); {why}"
+                )
+    return notes
 
 
 def format_fault_pairs(rows: list[FaultPairRow]) -> str:
@@ -287,6 +379,12 @@ def format_fault_pairs(rows: list[FaultPairRow]) -> str:
         f"{n_ok} of {n_pairs} thruster pairs feasible; {n_nom} as nominal "
         "(authority kept, no extra peak thrust)"
     )
+    if any(r.start for r in rows):
+        starts = sorted({r.start for r in rows if r.start})
+        lines.append(
+            f"each fault set from {len(starts)} starts ({', '.join(starts)}), the better kept"
+        )
+    lines += [f"note: {n}" for n in fault_pairs_notes(rows)]
     return "\n".join(lines)
 
 

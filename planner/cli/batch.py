@@ -63,6 +63,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=0.0,
         help="time the two thrusters fail [s] (fault-pairs; default 0)",
     )
+    fp.add_argument(
+        "--starts",
+        default=None,
+        help="comma-separated NLP initial guesses, each fault set solved from each, the "
+        "better kept (fault-pairs; default for udmp-nlp: ik,udmp-closed-form)",
+    )
 
 
 def _executor(choice: str, jobs: list) -> str:
@@ -91,8 +97,13 @@ def run(args: argparse.Namespace) -> int:
             task: Any = args.task
             if task.lstrip().startswith("{"):
                 task = json.loads(task)
+            starts = tuple(x.strip() for x in args.starts.split(",")) if args.starts else None
             jobs = fault_pairs.fault_pairs_jobs(
-                robot=args.robot, task=task, method=args.method, fault_time=args.fault_time
+                robot=args.robot,
+                task=task,
+                method=args.method,
+                fault_time=args.fault_time,
+                starts=starts,
             )
         else:
             jobs = load_manifest(args.manifest)
