@@ -172,3 +172,26 @@ def test_cli_no_sim(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "pseudoinverse" in text and "broken" not in text
     assert (tmp_path / "o" / "path.png").exists()
+
+
+def test_compare_all_writes_the_reproduction_page(tmp_path):
+    """``uvms-plan compare --all`` on one scenario here (all of them take about a minute on
+    2 cores: docs/paper-reproduction.md): one folder per scenario, the page with the
+    claims table (statement, our figure, verdict, why) and the fair figures."""
+    from planner.comparison.reproduction import PAGE, run_all
+
+    results, page = run_all(tmp_path, names=["square-case1"], jobs=1, plots=False)
+    assert page == tmp_path / PAGE and (tmp_path / "square-case1" / "report.json").exists()
+    text = page.read_text()
+    scn = load_scenario("square-case1")
+    for claim in scn.claims:
+        assert claim["text"] in text
+    energy = next(c for c in results[0]["claims"] if c["text"].startswith("UDMP uses less"))
+    row = next(ln for ln in text.splitlines() if energy["text"] in ln)
+    assert {True: "| yes |", False: "| **no** |"}[energy["holds"]] in row
+    assert "Fourier series" in row  # the why
+    assert "| udmp-case1 | ok |" in text and "own RMS [m]" in text
+    parser = argparse.ArgumentParser()
+    compare_cli.add_arguments(parser)
+    args = parser.parse_args(["--all", "--jobs", "1", "--no-plots", "--out", str(tmp_path / "o")])
+    assert args.all and args.jobs == 1

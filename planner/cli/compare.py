@@ -20,6 +20,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "scenario", nargs="?", help="scenario name (see --list) or path to a scenario .toml"
     )
     parser.add_argument("--list", action="store_true", help="list the named scenarios")
+    parser.add_argument(
+        "--all",
+        action="store_true",
+        help="run every named scenario into --out DIR (one folder each) and write "
+        "DIR/paper-reproduction.md",
+    )
+    parser.add_argument("--jobs", type=int, default=2, help="--all: worker processes (default 2)")
     parser.add_argument("--methods", help="comma-separated method labels/names to run")
     parser.add_argument("--out", default=None, help="report folder (default: compare-<name>)")
     parser.add_argument("--no-sim", action="store_true", help="plans only, no closed loop")
@@ -38,6 +45,8 @@ def run(args: argparse.Namespace) -> int:
         for k, v in list_scenarios().items():
             print(f"{k:28s} {v}")
         return 0
+    if args.all:
+        return _run_all(args)
     if not args.scenario:
         print("compare: give a scenario name or file (--list shows the names)", file=sys.stderr)
         return 2
@@ -57,3 +66,23 @@ def run(args: argparse.Namespace) -> int:
     print(res.text)
     print(f"\nreport written to {out}/ ({len(res.files)} files)")
     return 1 if any(r["status"] != "ok" for r in res.rows.values()) else 0
+
+
+def _run_all(args: argparse.Namespace) -> int:
+    """``--all``: every named scenario, the reproduction page, its claims table printed."""
+    from planner.comparison.reproduction import claims_table, run_all
+
+    out = args.out or "compare-all"
+    try:
+        results, page = run_all(out, jobs=args.jobs, plots=not args.no_plots)
+    except UVMSPlannerError as e:
+        print(f"compare: error: {e}", file=sys.stderr)
+        return 2
+    print(claims_table(results))
+    for r in results:
+        print(f"{r['name']}: {r['wall_time']:.1f} s")
+    print(f"\npage written to {page}; reports in {out}/<scenario>/")
+    failed = [f"{r['name']}/{k}" for r in results for k, s in r["status"].items() if s != "ok"]
+    if failed:
+        print(f"not ok: {', '.join(failed)}", file=sys.stderr)
+    return 1 if failed else 0

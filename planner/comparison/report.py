@@ -156,7 +156,7 @@ def _array_difference(c: dict, plans: dict, rollouts: dict) -> tuple[bool | None
 def check_claims(
     scn: Scenario, rows: dict, plans: dict | None = None, rollouts: dict | None = None
 ) -> list[dict]:
-    """``[{"text", "holds", "detail"}]`` per claim of ``scn`` on the method ``rows``
+    """``[{"text", "holds", "detail", "why"}]`` per claim of ``scn`` on the method ``rows``
     (and, for ``differs_from`` claims, their ``plans`` and ``rollouts`` by label).
 
     ``holds`` is ``None`` where a method or its metric is not in this run (failed, or
@@ -166,7 +166,7 @@ def check_claims(
     for c in scn.claims:
         if "differs_from" in c:
             holds, detail = _array_difference(c, plans or {}, rollouts or {})
-            out.append({"text": c["text"], "holds": holds, "detail": detail})
+            out.append({"text": c["text"], "holds": holds, "detail": detail, "why": c.get("why")})
             continue
         row = rows.get(c["method"])
         v = _metric(row, c["metric"]) if row else None
@@ -189,7 +189,7 @@ def check_claims(
         else:
             holds = bool(v >= float(c["at_least"]))
             detail = f"{c['metric']}: {c['method']} {v:.4g} (at least {c['at_least']})"
-        out.append({"text": c["text"], "holds": holds, "detail": detail})
+        out.append({"text": c["text"], "holds": holds, "detail": detail, "why": c.get("why")})
     return out
 
 

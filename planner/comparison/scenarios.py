@@ -34,6 +34,7 @@ A *scenario* is a TOML file (the named ones ship in the package's ``scenarios`` 
     metric = "energy"                    # a rollout metric, or "plan.<metric>"
     method = "udmp-closed-form"          # a method label
     less_than = "pseudoinverse"          # another label ... or: at_most = <number>
+    why = "..."                          # optional: what we measured, for the report
     [[claims]]                           # two plans' arrays: metric "plan.F" (or q, w,
     text = "the weights change the allocation"  # w_dot; a flight's: F_cmd, F_delivered,
     metric = "plan.F"                    # q, w), holds when the largest difference
@@ -85,7 +86,16 @@ _SIM_KEYS = {"dt", "control_dt", "duration", "allocation_backend", "gains", "con
 #: Plan and flight arrays a ``differs_from`` claim may compare.
 _PLAN_ARRAYS = {"plan.F", "plan.q", "plan.w", "plan.w_dot", "F_cmd", "F_delivered", "q", "w"}
 _METHOD_KEYS = {"method", "label", "options", "faults", "actuator_limits", "controller", "gains"}
-_CLAIM_KEYS = {"text", "metric", "method", "less_than", "at_most", "at_least", "differs_from"}
+_CLAIM_KEYS = {
+    "text",
+    "metric",
+    "method",
+    "less_than",
+    "at_most",
+    "at_least",
+    "differs_from",
+    "why",
+}
 
 
 @dataclass(frozen=True)
