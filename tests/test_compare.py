@@ -40,7 +40,7 @@ options = { no_such_option = 1 }
 
 [[claims]]
 text = "UDMP tracks better"
-metric = "ee_error_rms"
+metric = "own_error_rms"
 method = "udmp cf"
 less_than = "pseudoinverse"
 
@@ -128,8 +128,8 @@ def test_claims_evaluated(report):
     assert fault["holds"] is True
     track = by_text["UDMP tracks better"]
     assert track["holds"] in (True, False)
-    a = res.rows["udmp cf"]["sim_metrics"]["ee_error_rms"]
-    b = res.rows["pseudoinverse"]["sim_metrics"]["ee_error_rms"]
+    a = res.rows["udmp cf"]["sim_metrics"]["own_error_rms"]
+    b = res.rows["pseudoinverse"]["sim_metrics"]["own_error_rms"]
     assert track["holds"] == (a < b)
 
 
@@ -174,3 +174,26 @@ def test_cli_no_sim(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "pseudoinverse" in text and "broken" not in text
     assert (tmp_path / "o" / "path.png").exists()
+
+
+def test_compare_all_writes_the_reproduction_page(tmp_path):
+    """``uvms-plan compare --all`` on one scenario here (all of them take about a minute on
+    2 cores: docs/paper-reproduction.md): one folder per scenario, the page with the
+    claims table (statement, our figure, verdict, why) and the fair figures."""
+    from planner.comparison.reproduction import PAGE, run_all
+
+    results, page = run_all(tmp_path, names=["square-case1"], jobs=1, plots=False)
+    assert page == tmp_path / PAGE and (tmp_path / "square-case1" / "report.json").exists()
+    text = page.read_text()
+    scn = load_scenario("square-case1")
+    for claim in scn.claims:
+        assert claim["text"] in text
+    energy = next(c for c in results[0]["claims"] if c["text"].startswith("UDMP uses less"))
+    row = next(ln for ln in text.splitlines() if energy["text"] in ln)
+    assert {True: "| yes |", False: "| **no** |"}[energy["holds"]] in row
+    assert "Fourier series" in row  # the why
+    assert "| udmp-case1 | ok |" in text and "own RMS [m]" in text
+    parser = argparse.ArgumentParser()
+    compare_cli.add_arguments(parser)
+    args = parser.parse_args(["--all", "--jobs", "1", "--no-plots", "--out", str(tmp_path / "o")])
+    assert args.all and args.jobs == 1

@@ -33,8 +33,12 @@ __all__ = [
 TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("plan_time_s", "solve_time", "stats"),
     ("plan_peak/limit", "thrust_peak_ratio_max", "plan"),
-    ("ee_rms_m", "ee_error_rms", "sim"),
-    ("ee_max_m", "ee_error_max", "sim"),
+    ("plan_task_rms_m", "ee_error_rms", "plan"),
+    ("own_rms_m", "own_error_rms", "sim"),
+    ("own_max_m", "own_error_max", "sim"),
+    ("path_rms_m", "path_error_rms", "sim"),
+    ("path_max_m", "path_error_max", "sim"),
+    ("task_rms_m", "task_error_rms", "sim"),
     ("energy_J", "energy", "sim"),
     ("drag_int_Ns", "drag_norm_integral", "sim"),
     ("peak/limit", "thrust_peak_ratio_max", "sim"),
@@ -125,14 +129,45 @@ def _metric(row: dict, metric: str) -> Any:
     return (row.get("sim_metrics") or {}).get(metric)
 
 
-def check_claims(scn: Scenario, rows: dict) -> list[dict]:
-    """``[{"text", "holds", "detail"}]`` per claim of ``scn`` on the method ``rows``.
+def _array_difference(c: dict, plans: dict, rollouts: dict) -> tuple[bool | None, str]:
+    """A ``differs_from`` claim: the largest ``|a - b|`` of two plans' arrays
+    (``plan.F``, ...) or two flights' (``F_cmd``, ...)."""
+    on_plan = c["metric"].startswith("plan.")
+    source = plans if on_plan else rollouts
+    a, b = source.get(c["method"]), source.get(c["differs_from"])
+    if a is None or b is None:
+        missing = c["method"] if a is None else c["differs_from"]
+        return None, f"method {missing!r} has no {'plan' if on_plan else 'flight'} in this run"
+    name = c["metric"][5:] if on_plan else c["metric"]
+    x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+    if x.shape != y.shape:
+        return None, f"{c['metric']}: the plans' grids differ ({x.shape} vs {y.shape})"
+    diff = np.abs(x - y)
+    k, j = np.unravel_index(int(np.argmax(diff)), diff.shape)
+    d = float(diff[k, j])
+    holds = d >= float(c["at_least"]) if "at_least" in c else d <= float(c["at_most"])
+    bound = f"at least {c['at_least']}" if "at_least" in c else f"at most {c['at_most']}"
+    return holds, (
+        f"max |{c['metric']} {c['method']} - {c['differs_from']}| = {d:.4g} at t = "
+        f"{float(a.t[k]):.3g} s, column {j} ({bound})"
+    )
+
+
+def check_claims(
+    scn: Scenario, rows: dict, plans: dict | None = None, rollouts: dict | None = None
+) -> list[dict]:
+    """``[{"text", "holds", "detail", "why"}]`` per claim of ``scn`` on the method ``rows``
+    (and, for ``differs_from`` claims, their ``plans`` and ``rollouts`` by label).
 
     ``holds`` is ``None`` where a method or its metric is not in this run (failed, or
     plans only), with the reason in ``detail``.
     """
     out = []
     for c in scn.claims:
+        if "differs_from" in c:
+            holds, detail = _array_difference(c, plans or {}, rollouts or {})
+            out.append({"text": c["text"], "holds": holds, "detail": detail, "why": c.get("why")})
+            continue
         row = rows.get(c["method"])
         v = _metric(row, c["metric"]) if row else None
         holds, detail = None, ""
@@ -154,7 +189,7 @@ def check_claims(scn: Scenario, rows: dict) -> list[dict]:
         else:
             holds = bool(v >= float(c["at_least"]))
             detail = f"{c['metric']}: {c['method']} {v:.4g} (at least {c['at_least']})"
-        out.append({"text": c["text"], "holds": holds, "detail": detail})
+        out.append({"text": c["text"], "holds": holds, "detail": detail, "why": c.get("why")})
     return out
 
 
@@ -171,6 +206,7 @@ def report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> s
     errs = [(k, r["error"]) for k, r in rows.items() if r.get("error")]
     if errs:
         out += ["", "failures:"] + [f"  {k}: {e}" for k, e in errs]
+    out += _weights_lines(rows)
     if claims:
         out += ["", "paper's claims in this run:"]
         for c in claims:
@@ -179,8 +215,12 @@ def report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> s
     out += [
         "",
         "columns: plan_time_s planning wall time [s]; plan_peak/limit the plan's "
-        "feedforward peak |F|/limit; ee_rms_m, ee_max_m closed-loop end-effector error "
-        "[m]; energy_J electrical energy [J]; drag_int_Ns int |D w| dt [N s]; peak/limit "
+        "feedforward peak |F|/limit; plan_task_rms_m the plan's end-effector RMS distance "
+        "from the task reference (before any flight) [m]; closed loop [m]: own_rms_m, "
+        "own_max_m error against the method's own plan (the fair tracking figure), "
+        "path_rms_m, path_max_m distance to the task's geometric path (any timing), "
+        "task_rms_m error against the task reference at the same time; "
+        "energy_J electrical energy [J]; drag_int_Ns int |D w| dt [N s]; peak/limit "
         "delivered peak |F|/limit; t_sat_s time any healthy actuator's command is "
         "saturated [s]; t_lim_s time any healthy actuator delivers its physical limit "
         "(within 1 %) [s], n_lim how often (episodes, all actuators); "
@@ -188,6 +228,22 @@ def report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> s
         "[m/s]; wall/sim simulation wall time / simulated time.",
     ]
     return "\n".join(out)
+
+
+def _weights_lines(rows: dict) -> list[str]:
+    """The UDMP weights ``h_i`` each method planned with (its plan stats), if any."""
+    lines = []
+    for label, r in rows.items():
+        st = r.get("plan_stats") or {}
+        if st.get("weights"):
+            h = ", ".join(f"{v:.3g}" for v in st["weights"])
+            freq = st.get("weight_frequencies_hz") or []
+            parts = [f"{k} {f:.3g} Hz" for k, f in zip(("vehicle", "arm"), freq) if f == f]
+            hz = f" ({', '.join(parts)})" if parts else ""
+            lines.append(f"  {label}: h = [{h}]  {st.get('weights_basis', '')}{hz}")
+    if not lines:
+        return []
+    return ["", "weights h_i of the weighted pseudoinverses (per coordinate):", *lines]
 
 
 def jsonable(x: Any) -> Any:
