@@ -11,6 +11,7 @@ from planner.comparison import Scenario, list_scenarios, load_scenario, run_comp
 from planner.methods import METHODS, get_method, method_names
 from planner.metrics import plan_metrics
 from planner.plan_result import Plan
+from planner.replan import TaskAnchor, replan
 from planner.simulation import ClosedLoop, Rollout, simulate
 from planner.tasks import (
     FourierSeries,
@@ -30,6 +31,7 @@ __all__ = [
     "Rollout",
     "Scenario",
     "Task",
+    "TaskAnchor",
     "fourier_series",
     "frequency_split",
     "get_method",
@@ -42,6 +44,7 @@ __all__ = [
     "plan",
     "plan_metrics",
     "plan_request",
+    "replan",
     "run_comparison",
     "simulate",
 ]

@@ -78,6 +78,8 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
         metrics=metrics,
         ee_raw=ee_raw,
         environment=ctx.environment.as_dict(),
+        task_spec=task.spec,  # shared, not copied (a samples task's spec is large)
+        task_origin=np.array(task.origin, dtype=float),
     )
 
 

@@ -176,6 +176,7 @@ _META_TYPES = {
     "stats": dict,
     "metrics": dict,
     "faults": list,
+    "task_spec": dict,
 }
 
 
@@ -198,6 +199,13 @@ def _read_meta(path: str, meta_array: np.ndarray) -> dict[str, Any]:
     for key, kind in _META_TYPES.items():
         if key in meta and not isinstance(meta[key], kind):
             raise _fail(path, f"meta.{key}", f"must be a JSON {kind.__name__}")
+    origin = meta.get("task_origin")
+    if origin is not None and not (
+        isinstance(origin, list)
+        and len(origin) == 3
+        and all(isinstance(x, int | float) and math.isfinite(x) for x in origin)
+    ):
+        raise _fail(path, "meta.task_origin", "must be [x, y, z] (finite numbers) or null")
     for i, fault in enumerate(meta.get("faults", [])):
         ok = isinstance(fault, list) and len(fault) == 2
         actuator, time = fault if ok else (None, None)

@@ -51,6 +51,13 @@ class Plan:
     environment : dict
         The environment the plan was made for (seabed, obstacles, clearance; the form of
         :class:`planner.requests.Environment`), empty if none was given.
+    task_spec : dict
+        The task's JSON spec (``planner.load_task(task_spec)`` rebuilds it), empty when
+        unknown (plans from files of earlier versions).
+    task_origin : (3,) or None
+        The NED position [m] the task's offsets are placed at (``ee_ref[0]`` for a plan
+        from the task's start; a re-plan starting at ``t[0] > 0`` keeps its plan's).
+        :func:`planner.replan` needs both.
     """
 
     t: np.ndarray
@@ -69,9 +76,11 @@ class Plan:
     ee_raw: np.ndarray | None = None
     task_name: str = ""
     environment: dict = field(default_factory=dict)
+    task_spec: dict = field(default_factory=dict)
+    task_origin: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        for name in (*_ARRAYS, "ee_raw"):
+        for name in (*_ARRAYS, "ee_raw", "task_origin"):
             val = getattr(self, name)
             if val is not None:
                 object.__setattr__(self, name, _ro(val))
@@ -108,6 +117,8 @@ class Plan:
             "stats": self.stats,
             "metrics": self.metrics,
             "environment": self.environment,
+            "task_spec": self.task_spec,
+            "task_origin": None if self.task_origin is None else self.task_origin.tolist(),
         }
 
     def save(self, path: str | os.PathLike) -> None:
@@ -141,6 +152,8 @@ class Plan:
             stats=meta.get("stats", {}),
             metrics=meta.get("metrics", {}),
             environment=meta.get("environment") or {},
+            task_spec=meta.get("task_spec") or {},
+            task_origin=meta.get("task_origin"),
         )
 
     def summary_rows(self) -> list[tuple[str, str]]:

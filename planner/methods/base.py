@@ -113,6 +113,26 @@ class PlanningMethod(ABC):
         takes (``options`` validated); the default knows nothing (``CostEstimate()``)."""
         return CostEstimate()
 
+    def replan_options(
+        self, options: Any, *, span: float, step: float, heading: float, warm: bool
+    ) -> Any:
+        """The options (validated) a re-plan (:func:`planner.replan`) runs with.
+
+        Parameters
+        ----------
+        span
+            The re-plan's horizon [s].
+        step
+            The grid step of the plan it replaces [s].
+        heading
+            The yaw the first plan started at [rad].
+        warm
+            True when ``ctx.warm_start`` will hold the plan it replaces.
+
+        The default changes nothing (the closed forms start from any state as they are).
+        """
+        return options
+
     @abstractmethod
     def plan(self, ctx: PlanningContext, options: Any) -> MethodResult:
         """Plan ``ctx`` with validated ``options`` (an :attr:`options_type`)."""

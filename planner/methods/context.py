@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -89,6 +90,10 @@ class PlanningContext:
         The planning budget.
     environment
         Seabed, obstacles and clearance (:class:`planner.requests.Environment`).
+    warm_start
+        A trajectory to start an iterative method from (``t, q, w, w_dot, F`` in task
+        time, or a :class:`problems.trajectory.NLPResult` of the same build), e.g. the
+        previous plan of a re-plan (:func:`planner.replan`); None: the method's own guess.
     """
 
     robot: Robot
@@ -100,6 +105,7 @@ class PlanningContext:
     faults: tuple[tuple[int, float], ...] = ()
     deadline: Deadline = field(default_factory=lambda: Deadline(None))
     environment: Environment = field(default_factory=Environment)
+    warm_start: Any = None
 
     def on_grid(self, t: np.ndarray, task: Task | None = None) -> PlanningContext:
         """The same problem on another grid (and optionally another task object)."""

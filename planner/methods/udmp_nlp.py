@@ -15,6 +15,12 @@ import numpy as np
 
 from models.errors import InfeasibleProblemError, InvalidRequestError
 from models.spatial import rpy_matrix
+from planner.methods._nlp_replan import (
+    REPLAN_SETTINGS,
+    WARM_REPLAN_SETTINGS,
+    horizon_intervals,
+    reallocated_start,
+)
 from planner.methods.base import MethodResult, PlanningMethod
 from planner.methods.context import PlanningContext
 from planner.methods.pseudoinverse import Pseudoinverse
@@ -40,13 +46,34 @@ class UDMPNLP(PlanningMethod):
     options_type = NLPMethodOptions
     holds_gil = False  # IPOPT releases the GIL while it solves
 
+    def replan_options(
+        self,
+        options: NLPMethodOptions,
+        *,
+        span: float,
+        step: float,
+        heading: float,
+        warm: bool,
+    ) -> NLPMethodOptions:
+        """A length class for ``intervals``, the first plan's heading band, the re-plan
+        solver settings (:mod:`planner.methods._nlp_replan`), where ``options`` leave
+        them unset."""
+        given = options.model_dump(exclude_unset=True, by_alias=True)
+        changes = {
+            "intervals": horizon_intervals(span, step),
+            "heading_center": heading,
+            **REPLAN_SETTINGS,
+            **(WARM_REPLAN_SETTINGS if warm else {}),
+        }
+        return options.parse({**changes, **given}, "options")  # what was given wins
+
     def plan(self, ctx: PlanningContext, options: NLPMethodOptions) -> MethodResult:
         from problems.trajectory import TrajectoryNLP, interval_masks
 
         robot, task = ctx.robot, ctx.task
         N = options.intervals or min(100, len(ctx.t) - 1)
         rate_limits = self._rate_limits(options.rate_limits, robot.n_actuators)
-        t = np.linspace(0.0, task.duration, N + 1)
+        t = np.linspace(ctx.t[0], ctx.t[-1], N + 1)  # task time (a re-plan starts later)
         ee_ref = task.position(t)
         masks = interval_masks(robot, ctx.faults, t)
         hint = self._start_hint(ctx)
@@ -55,9 +82,13 @@ class UDMPNLP(PlanningMethod):
             # A velocity jump at t = 0 needs an impulse: refuse before spending an IPOPT run.
             raise InfeasibleProblemError(f"task: {hint[1]}", field="task")
         warm = None
-        if options.initial_guess != "ik":
+        if ctx.warm_start is not None:  # a re-plan: the plan it replaces
+            warm = reallocated_start(
+                ctx.warm_start, robot, ctx.dynamics, ctx.faults, t[0], options.thrust_reserve
+            )
+        elif options.initial_guess != "ik":
             guesser = _GUESSES[options.initial_guess]
-            grid = ctx.on_grid(t, _on_grid(task, N))
+            grid = ctx.on_grid(t, _on_grid(task, t, N))
             warm = guesser.plan(grid, guesser.options(None))
         nlp = TrajectoryNLP.build(robot, N, _build_options(options.build, ctx.environment))
         ctx.deadline.check(f"before the NLP solve (build {nlp.build_time:.3g} s)")
@@ -97,7 +128,7 @@ class UDMPNLP(PlanningMethod):
         if catch_up is not None:
             ee = np.asarray(ctx.dynamics.ee_position(np.asarray(res.q)))
             err = np.linalg.norm(ee - ee_ref, axis=1)
-            after = t >= catch_up.window - 1e-12
+            after = t - t[0] >= catch_up.window - 1e-12
             stats["catch_up"] = {
                 "window": catch_up.window,
                 "asked": catch_up.asked,
@@ -135,8 +166,9 @@ class UDMPNLP(PlanningMethod):
 
     @staticmethod
     def _start_hint(ctx: PlanningContext) -> tuple[float, str] | None:
-        """``(|v_task - v_ee|, hint)`` at t = 0, or None when both match to 1e-3 m/s."""
-        v_task = float(np.linalg.norm(ctx.task.velocity(0.0)[0]))
+        """``(|v_task - v_ee|, hint)`` at the start ``ctx.t[0]``, or None when both match
+        to 1e-3 m/s."""
+        v_task = float(np.linalg.norm(ctx.task.velocity(ctx.t[0])[0]))
         v_ee = float(np.linalg.norm(ctx.dynamics.ee_velocity(ctx.q0, ctx.w0)))
         jump = abs(v_task - v_ee)
         if jump <= 1e-3:
@@ -165,14 +197,15 @@ class CatchUp:
 def _catch_up(
     ctx: PlanningContext, t: np.ndarray, ee_ref: np.ndarray, options: NLPMethodOptions
 ) -> CatchUp | None:
-    """The band ``ee_tolerance + (e_0 + v_0 T_c) (1 - t / T_c)^2`` on ``t < T_c`` when
-    the start is off the task by more than the tolerance or 1e-3 m/s, else None."""
+    """The band ``ee_tolerance + (e_0 + v_0 T_c) (1 - (t - t_0) / T_c)^2`` on
+    ``t - t_0 < T_c`` (``t_0 = t[0]``, later than 0 for a re-plan) when the start is off
+    the task by more than the tolerance or 1e-3 m/s, else None."""
     asked = float(options.catch_up_window)
     if asked <= 0.0:
         return None
     ee0 = np.asarray(ctx.dynamics.ee_position(ctx.q0)).ravel()
     e0 = float(np.linalg.norm(ee0 - ee_ref[0]))
-    v_task = np.asarray(ctx.task.velocity(np.array([0.0])))[0]
+    v_task = np.asarray(ctx.task.velocity(t[:1]))[0]
     v_ee = np.asarray(ctx.dynamics.ee_velocity(ctx.q0, ctx.w0)).ravel()
     mismatch = v_task - v_ee
     v0 = float(np.linalg.norm(mismatch))
@@ -181,7 +214,7 @@ def _catch_up(
     direction = mismatch if v0 > 1e-3 else ee_ref[0] - ee0
     needed = catch_up_time(ctx, direction, e0, v0, options.thrust_reserve)
     window = max(asked, needed)
-    s = np.clip(1.0 - t / window, 0.0, None)
+    s = np.clip(1.0 - (t - t[0]) / window, 0.0, None)
     tolerance = options.ee_tolerance + (e0 + v0 * window) * s**2
     return CatchUp(window, e0, v0, tolerance, asked, needed)
 
@@ -193,16 +226,17 @@ def catch_up_time(
     velocity mismatch ``v0`` [m/s] along ``direction`` (NED) at its largest acceleration
     there (bang-bang): ``(2 + sqrt 2) v0 / a + 2 sqrt(e0 / a)``, with
     ``a = sum_i |u . e_i| F_i / (u^T M_tt u)`` over the thrusters healthy at the start
-    (reserve kept), ``u`` the direction in the body frame and ``M_tt`` the translational
-    block of the mass matrix (rigid body, added mass and the arm). The arm helps, so this
-    is an upper bound of what a plan needs (inf without authority along ``u``)."""
+    ``ctx.t[0]`` (reserve kept), ``u`` the direction in the body frame and ``M_tt`` the
+    translational block of the mass matrix (rigid body, added mass and the arm). The arm
+    helps, so this is an upper bound of what a plan needs (inf without authority along
+    ``u``)."""
     robot, q0 = ctx.robot, ctx.q0
     norm = float(np.linalg.norm(direction))
     if norm == 0.0:
         return 0.0
     R_body_to_ned = np.asarray(rpy_matrix(*q0[3:6]), dtype=float)
     u = R_body_to_ned.T @ (direction / norm)
-    healthy = robot.fault_mask(ctx.faults, 0.0)[: robot.n_thrusters] > 0
+    healthy = robot.fault_mask(ctx.faults, float(ctx.t[0]))[: robot.n_thrusters] > 0
     lim = np.asarray(robot.actuator_limits, dtype=float)[: robot.n_thrusters]
     reach = np.maximum(np.abs(lim[:, 0]), np.abs(lim[:, 1]))
     directions = np.asarray(robot.thruster_matrix, dtype=float)[:3]
@@ -236,8 +270,7 @@ def _build_options(build: NLPOptions | None, environment: Environment) -> NLPOpt
     return build.replaced(**{k: v for k, v in changes.items() if k not in given})
 
 
-def _on_grid(task: Task, N: int) -> Task:
-    """The same task with a suggested step giving exactly ``N`` intervals."""
-    return (
-        replace(task, dt=task.duration / N * (1 + 1e-12)) if math.isfinite(task.duration) else task
-    )
+def _on_grid(task: Task, t: np.ndarray, N: int) -> Task:
+    """The same task with a suggested step giving exactly ``N`` intervals over ``t``."""
+    span = float(t[-1] - t[0])
+    return replace(task, dt=span / N * (1 + 1e-12)) if math.isfinite(span) else task

@@ -1,7 +1,8 @@
 """A request as numbers for the built NLP: variable bounds, row bounds, parameters.
 
 * variables: the start state fixed, joint and roll/pitch limits and the heading band
-  ``yaw_0 +- heading_band`` at every node (and midpoint), actuator bounds masked by the
+  ``yaw_0 +- heading_band`` (``yaw_0`` the start yaw, or ``heading_center``) at every
+  node (and midpoint), actuator bounds masked by the
   faults (a failed actuator is fixed at 0) and shrunk by the thrust reserve (healthy ones
   within ``(1 - thrust_reserve)`` of their limits), the end-effector reference ``r_k``
   fixed at ``ee_ref[k]``, optionally the first thrust fixed at ``F_prev`` and the end at
@@ -89,7 +90,7 @@ def _variable_bounds(
     ubx = np.full(lay.n_z, np.inf)
     jl = np.asarray(robot.joint_limits)
     qs = [lay.node_index("q")] + ([lay.mid_index("q")] if lay.midpoints else [])
-    yaw0 = float(req.q0[5])
+    yaw0 = float(req.q0[5]) if st.heading_center is None else st.heading_center
     for Q in qs:
         lbx[Q[:, 3:5]], ubx[Q[:, 3:5]] = -st.roll_pitch_limit, st.roll_pitch_limit
         lbx[Q[:, 5]], ubx[Q[:, 5]] = yaw0 - st.heading_band, yaw0 + st.heading_band

@@ -70,6 +70,10 @@ def ipopt_options(
     if math.isfinite(remaining):
         # two significant digits: a handful of IPOPT instances, not one per call
         opts["max_wall_time"] = float(f"{max(remaining, 1e-3):.2g}")
+    if not warm and st.mu_init is not None:
+        opts["mu_init"] = st.mu_init
+    if not warm and st.bound_push is not None:
+        opts.update(bound_push=st.bound_push, bound_frac=st.bound_push)
     if warm:
         opts.update(
             warm_start_init_point="yes",

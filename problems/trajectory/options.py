@@ -217,6 +217,11 @@ class NLPSettings(DeclaredRoot):
     heading_band
         ``|yaw - yaw_0| <= heading_band`` [rad] at every node, ``> 0`` (default 45 deg;
         ``inf``: no band).
+    heading_center
+        ``yaw_0`` [rad] of the band, within ``+-1000`` rad (default None: the start yaw
+        ``q0[5]``). A re-plan keeps the band of the plan it replaces (``planner.replan``
+        sets the first plan's start yaw), so that the vehicle's heading stays where the
+        mission put it.
     roll_pitch_limit
         ``|roll|, |pitch| <= limit`` [rad], in ``[0.001, pi/2)`` (keeps away from the ZYX
         Euler singularity).
@@ -248,6 +253,11 @@ class NLPSettings(DeclaredRoot):
         at N = 200).
     warm_mu_init, warm_bound_push
         Barrier parameter and bound pushes of a primal-dual warm start, in ``[1e-20, 1e3]``.
+    mu_init, bound_push
+        IPOPT's initial barrier parameter and its bound push (``bound_push`` and
+        ``bound_frac``) for every other start, in ``[1e-20, 1e3]`` (default None: IPOPT's
+        0.1 and 0.01). A re-plan from a primal warm start sets ``1e-3`` for both with the
+        ``"monotone"`` barrier update (``planner.replan``, measured there).
     print_level
         IPOPT verbosity, 0 (silent) to 12.
     """
@@ -259,6 +269,9 @@ class NLPSettings(DeclaredRoot):
     heading_band: Annotated[
         float, Strict(), Field(gt=0.0, description="[rad], > 0 (inf: no band)")
     ] = math.radians(45.0)
+    heading_center: (
+        Annotated[Float, Field(ge=-1e3, le=1e3, description="[rad], [-1000, 1000]")] | None
+    ) = None
     roll_pitch_limit: Annotated[
         Float, Field(ge=1e-3, lt=math.pi / 2, description="[rad], [0.001, pi/2)")
     ] = math.radians(30.0)
@@ -274,6 +287,8 @@ class NLPSettings(DeclaredRoot):
     mu_min: Barrier = 1e-9
     warm_mu_init: Barrier = 1e-4
     warm_bound_push: Barrier = 1e-6
+    mu_init: Barrier | None = None
+    bound_push: Barrier | None = None
     print_level: Annotated[Int, Field(ge=0, le=12, description="[0, 12]")] = 0
 
     @field_validator("weights", mode="before")

@@ -1,0 +1,140 @@
+"""What ``udmp-nlp`` does differently when it re-plans (:func:`planner.replan`).
+
+Horizon: length classes
+-----------------------
+A re-plan covers the rest of the task, ``t_now .. T``, a horizon that shrinks as the task
+goes on. Every ``N`` is its own assembled NLP (the compiled stage functions are shared by
+every ``N``, see :mod:`problems.trajectory.build`, but assembling a new ``N`` and making
+its IPOPT instance costs 0.15-0.3 s and memory). A re-plan therefore picks ``N`` from a
+few **length classes**, :data:`HORIZON_CLASSES` (8, 16, 25, 50, 100, 200), the one
+nearest (in ratio) to the remaining time over the previous plan's step: each class is
+assembled once per process and then re-used by every re-plan, whatever ``t_now``. The
+grid step then differs from the previous plan's by at most a factor 1.4; the paper's
+ramped square planned at ``N = 200`` and re-planned at 4, 6 or 8 s always lands on
+``N = 100``. Fixing or padding the elapsed part of a full-length NLP instead would keep
+one build but pay for the whole horizon at every iteration (IPOPT's sparse
+factorisation, about 90 % of a solve, grows with ``N``): twice the work at mid-task.
+
+Warm start: primal only, thrust re-allocated
+--------------------------------------------
+The previous plan's joint trajectory (in task time, so no shift is needed: the solver
+resamples it onto the new grid; node 0 is the measured state, fixed by its bounds) with
+its thrust **re-allocated** for the new faults: the generalised forces of the previous
+trajectory (inverse dynamics at its nodes) allocated by the allocation QP over the
+actuators healthy at each node, within ``1 - thrust_reserve`` of their limits. Without
+the re-allocation the failed thrusters' share is simply missing from the start point.
+
+Measured on paper-uvms, ramped square planned at ``N = 200`` without faults, re-planned
+at 4, 6 and 8 s with T1 + T5 failed and the state perturbed (2 cm, 5 cm/s, 1 deg),
+``N = 100`` (IPOPT iterations; 2-core machine): cold start from the kinematic guess
+31-35 (26-28 at ``tol = 1e-4``, up to 59 at 8 s); the previous plan as is 32-46; with
+its thrust re-allocated 18-20 with the settings below, against 22-51 with IPOPT's
+defaults. A **dual** warm start did not help: the previous solution's multipliers,
+moved onto the new grid, gave 34-76 iterations, because the faults change the active
+set (the failed thrusters' bounds, the others' reserve bounds, the ball rows). Even the
+exact tail of the previous solution, unperturbed and without new faults, needs 7
+iterations primal-dual, and more as soon as the catch-up band differs. So a re-plan
+warm-starts the primal only.
+
+Solver settings of a re-plan (where the request's options do not set them):
+``tol = 1e-4`` (IPOPT's scaled optimality; the constraint tolerance stays 1e-6, so the
+plan is as feasible as any other: the objective moved by < 0.05 %), and from a warm
+start the ``"monotone"`` barrier update with ``mu_init = bound_push = 1e-3`` (the
+adaptive update picks a barrier parameter near 1e-6 from the warm point's
+complementarity and then crawls with step sizes of 1e-2). The heading band stays
+centred where the first plan put it (``heading_center``): re-centred on the present
+heading it would let the vehicle turn further than the mission allowed, and changes the
+optimum (the ramped square's plan sits on the -45 deg edge at 8.8 s).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from models.dynamics import Dynamics
+from models.robot import Robot
+from problems.allocation import AllocationQP, available_backends
+
+__all__ = [
+    "HORIZON_CLASSES",
+    "REPLAN_SETTINGS",
+    "WARM_REPLAN_SETTINGS",
+    "horizon_intervals",
+    "reallocated_start",
+]
+
+#: Re-plan horizons ``N`` (intervals), each assembled once per process.
+HORIZON_CLASSES = (8, 16, 25, 50, 100, 200)
+#: Settings of every re-plan (unless the request sets them).
+REPLAN_SETTINGS: dict[str, Any] = {"tol": 1e-4}
+#: Settings of a re-plan from a primal warm start (unless the request sets them).
+WARM_REPLAN_SETTINGS: dict[str, Any] = {
+    "mu_strategy": "monotone",
+    "mu_init": 1e-3,
+    "bound_push": 1e-3,
+}
+
+
+def horizon_intervals(span: float, step: float) -> int:
+    """The length class (:data:`HORIZON_CLASSES`) nearest in ratio to ``span / step``.
+
+    Parameters
+    ----------
+    span
+        The re-plan's horizon [s], ``> 0``.
+    step
+        The grid step to keep about [s] (the previous plan's), ``> 0``.
+
+    Examples
+    --------
+    >>> horizon_intervals(6.5, 12.5 / 200)   # 104 steps
+    100
+    >>> horizon_intervals(6.5, 12.5 / 100)   # 52
+    50
+    """
+    wanted = max(span / step, 1.0)
+    return min(HORIZON_CLASSES, key=lambda n: abs(math.log(n / wanted)))
+
+
+def reallocated_start(
+    previous: Any,
+    robot: Robot,
+    dyn: Dynamics,
+    faults: Any,
+    t_from: float,
+    reserve: float,
+) -> dict[str, np.ndarray]:
+    """The previous plan from ``t_from`` [s] on as a primal start ``{t, q, w, w_dot, F}``
+    with its thrust re-allocated for ``faults`` (see the module notes).
+
+    Parameters
+    ----------
+    previous
+        A :class:`~planner.Plan` (task time).
+    faults
+        ``((actuator index, time [s]), ...)`` of the re-plan.
+    t_from
+        The re-plan's start [s]; the node before it is kept so that interpolation covers
+        it.
+    reserve
+        The thrust reserve (share of each limit left free), ``[0, 0.9]``.
+
+    Returns
+    -------
+    dict
+        Node arrays (``F`` at the nodes, ``(K, p)``) in task time.
+    """
+    t = np.asarray(previous.t, dtype=float)
+    k0 = max(0, int(np.searchsorted(t, t_from, side="right")) - 1)
+    t = t[k0:]
+    q, w, w_dot = (np.asarray(getattr(previous, k), dtype=float)[k0:] for k in ("q", "w", "w_dot"))
+    tau = np.atleast_2d(dyn.inverse_dynamics(q, w, w_dot))  # (K, 6+n)
+    masks = np.atleast_2d(robot.fault_mask(faults, t))  # (K, p)
+    backend = "daqp" if "daqp" in available_backends() else "osqp"
+    limits = (1.0 - reserve) * np.asarray(robot.actuator_limits, dtype=float)
+    qp = AllocationQP(robot.allocation_matrix, limits, backend=backend)
+    F = np.asarray(qp.solve_trajectory(tau, masks).F)
+    return {"t": t, "q": q, "w": w, "w_dot": w_dot, "F": F}
