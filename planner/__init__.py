@@ -12,7 +12,7 @@ from planner.methods import METHODS, get_method, method_names
 from planner.metrics import plan_metrics
 from planner.plan_result import Plan
 from planner.replan import TaskAnchor, replan
-from planner.simulation import ClosedLoop, Rollout, simulate
+from planner.simulation import ClosedLoop, ReplanPolicy, Rollout, simulate
 from planner.tasks import (
     FourierSeries,
     Task,
@@ -28,6 +28,7 @@ __all__ = [
     "ClosedLoop",
     "FourierSeries",
     "Plan",
+    "ReplanPolicy",
     "Rollout",
     "Scenario",
     "Task",

@@ -37,10 +37,10 @@ from planner.finish import finish
 from planner.methods.context import Deadline, PlanningContext
 from planner.methods.registry import get_method
 from planner.plan_result import Plan
-from planner.requests import Environment
+from planner.requests import Environment, PlanRequest
 from planner.tasks import Task, load_task
 
-__all__ = ["MIN_REPLAN_SPAN", "TaskAnchor", "replan"]
+__all__ = ["MIN_REPLAN_SPAN", "TaskAnchor", "replan", "replan_request", "task_fingerprint"]
 
 #: Shortest horizon a re-plan covers [s] (the shortest plan, see ``planner.plan``).
 MIN_REPLAN_SPAN = 0.1
@@ -292,3 +292,76 @@ def _inherited_options(plan: Plan) -> dict[str, Any]:
     """The options of ``plan`` without its horizon and what its own re-plan chose."""
     chosen = set((plan.stats.get("replan") or {}).get("options_set", ())) | {"intervals"}
     return {k: v for k, v in plan.options.items() if k not in chosen}
+
+
+def replan_request(
+    request: PlanRequest,
+    previous: Plan | None,
+    *,
+    robot: Robot | None = None,
+    dynamics: Dynamics | None = None,
+    task: Task | None = None,
+    time_budget: float | None = None,
+) -> Plan:
+    """Plan a decoded :class:`~planner.requests.PlanRequest` with a ``replan`` object
+    (the service): from ``previous``, the plan the service still holds under
+    ``replan.from``, or, when it holds none (``None``), cold from the task placed at
+    ``replan.origin`` (without it: placed so that it passes through the measured
+    end-effector position at ``replan.t``).
+
+    ``stats["replan"]`` adds ``from`` (the id) and ``held`` (False: a cold solve, the
+    service no longer held the plan). Errors name the request's fields (``replan.t``,
+    ``start_state``).
+    """
+    rp = request.replan
+    if rp is None:
+        raise InvalidRequestError("replan: the request has no replan object", field="replan")
+    bot = robot if robot is not None else load_robot(request.robot)
+    if request.actuator_limits is not None:
+        bot = bot.with_actuator_limits(request.actuator_limits)
+    loaded = task if task is not None else load_task(request.task.to_spec())
+    dyn = dynamics if dynamics is not None else Dynamics(bot)
+    source: Plan | TaskAnchor = (
+        previous if previous is not None else _anchor(request, bot, dyn, loaded)
+    )
+    try:
+        plan = replan(
+            source,
+            rp.t,
+            request.start_state,
+            faults=request.fault_pairs(),
+            method=request.method,
+            options=request.options,
+            time_budget=time_budget,
+            robot=bot,
+            dynamics=dyn,
+            task=loaded,
+            environment=request.environment,
+        )
+    except InvalidRequestError as exc:
+        wire = {"t_now": "replan.t", "state": "start_state", "previous": "replan.from"}
+        if exc.field not in wire:
+            raise
+        raise InvalidRequestError(exc.message, field=wire[exc.field]) from exc
+    info = {**plan.stats["replan"], "from": rp.from_, "held": previous is not None}
+    return replace(plan, stats={**plan.stats, "replan": info})
+
+
+def _anchor(request: PlanRequest, robot: Robot, dyn: Dynamics, task: Task) -> TaskAnchor:
+    """The task placed at ``replan.origin``, or through the measured end-effector
+    position at ``replan.t``."""
+    rp = request.replan
+    if rp.origin is not None:
+        origin = np.asarray(rp.origin, dtype=float)
+    else:
+        q0, _ = resolve_start_state(robot, request.start_state)
+        ee0 = np.asarray(dyn.ee_position(q0)).ravel()
+        origin = ee0 - (task.position(rp.t)[0] - task.origin)
+    return TaskAnchor(robot, task, origin, request.method, request.options, request.environment)
+
+
+def task_fingerprint(task: Task) -> str:
+    """A cheap identity of a task (name, named-task parameters, duration, step), to tell
+    a re-plan request naming another task's plan (its origin would be wrong)."""
+    params = task.spec.get("params") if "name" in task.spec else None
+    return repr((task.name, params, float(task.duration), float(task.dt)))

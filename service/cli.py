@@ -191,17 +191,65 @@ def add_request_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentP
     parser.add_argument("--timeout", type=float, default=60.0, metavar="S")
     parser.add_argument("--id", default=None)
     parser.add_argument("--out", metavar="PLAN.npz", help="save the plan here")
+    parser.add_argument(
+        "--start-state",
+        metavar="JSON|@FILE",
+        help='measured state {"q": [...], "w": [...]} [m, rad, m/s, rad/s], as JSON or '
+        "@file.json (required with --replan-from)",
+    )
+    parser.add_argument(
+        "--replan-from",
+        metavar="ID",
+        help="re-plan the rest of the task of the earlier plan request ID (warm from the "
+        "plan the service still holds; cold otherwise) from --start-state at --t",
+    )
+    parser.add_argument("--t", type=float, metavar="S", help="task time [s] of the re-plan")
+    parser.add_argument(
+        "--origin",
+        metavar="X,Y,Z",
+        help="NED position [m] the task was placed at (a cold re-plan uses it)",
+    )
     return parser
+
+
+def _replan_fields(args: argparse.Namespace) -> dict:
+    """``start_state`` and ``replan`` of the request from ``--start-state``,
+    ``--replan-from``, ``--t``, ``--origin`` (InvalidRequestError naming the option)."""
+    fields: dict = {}
+    if args.start_state:
+        text = args.start_state
+        if text.startswith("@"):
+            with open(text[1:], encoding="utf-8") as fh:
+                text = fh.read()
+        fields["start_state"] = json.loads(text)
+    if args.replan_from is None:
+        if args.t is not None or args.origin is not None:
+            raise InvalidRequestError("--t and --origin need --replan-from", field="replan")
+        return fields
+    if args.t is None or "start_state" not in fields:
+        raise InvalidRequestError(
+            "--replan-from needs --t (task time [s]) and --start-state", field="replan"
+        )
+    fields["replan"] = {"from": args.replan_from, "t": args.t}
+    if args.origin is not None:
+        try:
+            fields["replan"]["origin"] = [float(x) for x in args.origin.split(",")]
+        except ValueError:
+            raise InvalidRequestError(
+                f"--origin {args.origin!r}: expected X,Y,Z in metres", field="replan.origin"
+            ) from None
+    return fields
 
 
 def run_request(args: argparse.Namespace) -> int:
     """Ask the service for one plan; print a JSON summary; save it with ``--out``."""
-    from service.client import PlannerClient
+    from service.client import REPLY_MARGIN, PlannerClient
 
     try:
         task = task_spec(args.task, args.task_params)
         options = method_options(args.options, args.option)
         faults = parse_faults(args.fault)
+        extra = _replan_fields(args)
     except (OSError, json.JSONDecodeError, UVMSPlannerError) as exc:
         print(f"uvms-plan request: {exc}", file=sys.stderr)
         return 2
@@ -213,15 +261,19 @@ def run_request(args: argparse.Namespace) -> int:
             config=args.config,
             service_id=args.service_id,
         ) as client:
-            plan = client.plan(
-                args.robot,
-                task,
-                args.method,
-                faults=faults,
-                options=options,
-                allowed_planning_time=args.allowed_planning_time,
-                id=args.id,
-            )
+            fields = {
+                "robot": args.robot,
+                "task": task,
+                "method": args.method,
+                "faults": [{"actuator": a, "time": t} for a, t in faults],
+                "options": options,
+                "allowed_planning_time": args.allowed_planning_time
+                or max(args.timeout - REPLY_MARGIN, 0.5 * args.timeout),
+                "id": args.id,
+                **extra,
+            }
+            request = wire.PlanRequest(**{k: v for k, v in fields.items() if v is not None})
+            plan = client.plan_reply(request).plan
     except UVMSPlannerError as exc:
         print(json.dumps({"error": exc.to_dict()}), file=sys.stderr)
         return 1
@@ -239,6 +291,8 @@ def run_request(args: argparse.Namespace) -> int:
         "metrics": wire.to_jsonable(plan.metrics),
         "out": args.out,
     }
+    if "replan" in plan.stats:
+        summary["replan"] = wire.to_jsonable(plan.stats["replan"])
     print(json.dumps(summary, indent=2))
     return 0
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import logging
 import re
+from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -54,6 +55,8 @@ log = logging.getLogger(__name__)
 
 #: Seconds the client waits beyond ``allowed_planning_time`` (transfer, encoding).
 REPLY_MARGIN = 5.0
+#: Plan requests (with an id) a client remembers for :meth:`PlannerClient.replan`.
+REMEMBERED_REQUESTS = 32
 
 _JSON = zenoh.Encoding.APPLICATION_JSON
 _BLOCK = zenoh.CongestionControl.BLOCK
@@ -70,6 +73,15 @@ def _faults(faults: Sequence[Any] | None) -> list[dict[str, Any]]:
             actuator, time_s = item
             out.append({"actuator": actuator, "time": time_s})
     return out
+
+
+def _task_origin(plan: Any) -> list[float] | None:
+    """Where a replied plan's task is placed: a re-plan's ``stats.replan.origin``, else
+    ``ee_ref[0]`` of a plan from the task's start (``t[0] = 0``), else None."""
+    origin = (plan.stats.get("replan") or {}).get("origin")
+    if origin is None and plan.t.size and plan.t[0] == 0.0:
+        origin = plan.ee_ref[0].tolist()
+    return None if origin is None else [float(x) for x in origin]
 
 
 def _zenoh_timeout(reply: zenoh.Reply) -> bool:
@@ -124,6 +136,8 @@ class PlannerClient:
                 field="service_id",
             )
         self.service_id = service_id.lower() if service_id is not None else None
+        # id -> (request, task origin of its reply): what replan() re-sends
+        self._sent: OrderedDict[str, tuple[wire.PlanRequest, list[float] | None]] = OrderedDict()
         self.prefix = prefix.strip("/")
         self.timeout = float(timeout)
         cfg = client_config(config, connect=connect)
@@ -290,7 +304,81 @@ class PlannerClient:
         if request.allowed_planning_time is not None:
             wait = max(wait, request.allowed_planning_time + REPLY_MARGIN)
         body = self.request("plan", wire.encode_plan_request(request), timeout=wait)
-        return wire.decode_plan_reply(body)
+        reply = wire.decode_plan_reply(body)
+        if request.id is not None:
+            self._sent[request.id] = (request, _task_origin(reply.plan))
+            self._sent.move_to_end(request.id)
+            while len(self._sent) > REMEMBERED_REQUESTS:
+                self._sent.popitem(last=False)
+        return reply
+
+    def replan(
+        self,
+        from_id: str,
+        t: float,
+        start_state: Mapping[str, ArrayLike],
+        faults: Sequence[Any] = (),
+        *,
+        id: str | None = None,
+        allowed_planning_time: float | None = None,
+        **fields: Any,
+    ) -> wire.PlanReply:
+        """Re-plan the rest of the task of the plan requested as ``from_id``, from the
+        measured ``start_state`` at task time ``t`` [s], with the fault set now known.
+
+        The service warm-starts from the plan it sent for ``from_id`` if it still holds
+        it, else it solves cold (``reply.plan.stats["replan"]["held"]`` says which).
+
+        Parameters
+        ----------
+        from_id
+            The id of an earlier plan request.
+        t
+            Task time [s] of ``start_state``.
+        start_state
+            ``{"q": (6+n,), "w": (6+n,)}`` measured.
+        faults
+            ``[(actuator, time [s]), ...]``, all known faults (task time).
+        id
+            This request's id (to re-plan from it in turn).
+        allowed_planning_time
+            Budget [s], as for :meth:`plan`.
+        **fields
+            ``robot``, ``task``, ``method``, ``options``, ``actuator_limits``,
+            ``environment``: default those of the request ``from_id`` when this client
+            sent it (then the task origin of its reply goes along, for a cold re-plan),
+            else ``robot`` and ``task`` are required.
+
+        Returns
+        -------
+        service.wire.PlanReply
+            The new plan (task time, from ``t``), its id and the service timing.
+        """
+        allowed = {"robot", "task", "method", "options", "actuator_limits", "environment"}
+        unknown = sorted(set(fields) - allowed)
+        if unknown:
+            raise InvalidRequestError(
+                f"replan: unknown argument {unknown[0]!r}; allowed: {sorted(allowed)}",
+                field=unknown[0],
+            )
+        sent, origin = self._sent.get(from_id, (None, None))
+        base = sent.to_wire() if sent is not None else {}
+        base = {k: v for k, v in base.items() if k in allowed}
+        body = {
+            **base,
+            **{k: v for k, v in fields.items() if v is not None},
+            "start_state": dict(start_state),
+            "faults": _faults(faults),
+            "replan": {"from": from_id, "t": t, **({"origin": origin} if origin else {})},
+            "allowed_planning_time": (
+                allowed_planning_time
+                if allowed_planning_time is not None
+                else max(self.timeout - REPLY_MARGIN, 0.5 * self.timeout)
+            ),
+        }
+        if id is not None:
+            body["id"] = id
+        return self.plan_reply(wire.PlanRequest(**body))
 
     def check(
         self,

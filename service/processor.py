@@ -23,6 +23,13 @@ every 64 steps and the collision check every 2,048 samples. The method's ``reser
 (work after its last deadline check, e.g. the feedforward allocation) is kept back from
 the deadline it is given.
 
+Re-plans
+--------
+A request with ``replan`` is planned by :func:`planner.replan.replan_request` from the
+plan its ``replan.from`` names, which the caller hands to :meth:`RequestProcessor.process`
+(``previous``: the store lives in the server process, :mod:`service.plan_store`); the
+outcome of every successful plan with an ``id`` carries the plan to keep (``keep``).
+
 Numerical warnings
 ------------------
 Floating-point events (overflow, invalid value, division by zero) of a request are
@@ -42,7 +49,6 @@ import time
 import warnings
 from collections import Counter, OrderedDict
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -52,9 +58,11 @@ import planner
 from models.declared import fmt
 from models.errors import InvalidRequestError, PlanningTimeout, UnknownNameError
 from planner.methods.base import CostEstimate
+from planner.replan import replan_request, task_fingerprint
 from planner.requests import MAX_PLANNING_TIME
 from service import wire
-from service.redact import public_error
+from service.outcome import Outcome
+from service.plan_store import StoredPlan
 
 __all__ = [
     "Outcome",
@@ -64,44 +72,10 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 _TASK_CACHE_SIZE = 64
-#: Intervals of the ``udmp-nlp`` build that :meth:`RequestProcessor.warm` loads: the
-#: method's default, ``min(100, grid intervals)``, for every named task.
-_WARM_NLP_INTERVALS = 100
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """The result of processing one request, before it goes on the wire.
-
-    Attributes
-    ----------
-    ok
-        True for a normal reply, False for an error reply.
-    body
-        The JSON body (UTF-8 bytes).
-    code
-        ``"ok"`` or the error code.
-    fields
-        What the log line reports: id, robot, task, method.
-    """
-
-    ok: bool
-    body: bytes
-    code: str
-    fields: dict[str, Any] = field(default_factory=dict)
-
-    @classmethod
-    def error(
-        cls, exc: BaseException, fields: dict[str, Any] | None = None, *, decoding: bool = True
-    ) -> Outcome:
-        """The error outcome of ``exc``, its message and field made public
-        (:func:`service.redact.public_error`; ``decoding``: raised while decoding)."""
-        fields = fields or {}
-        body = wire.error_body(exc, fields.get("id"))
-        body["message"], body["field"] = public_error(
-            body["message"], body["field"], decoding=decoding
-        )
-        return cls(False, wire.dumps(body), wire.wire_code(exc), fields)
+#: Intervals of the ``udmp-nlp`` builds that :meth:`RequestProcessor.warm` loads: the
+#: method's default, ``min(100, grid intervals)``, for every named task, and the re-plan
+#: length class of such a plan re-planned at mid-task (:mod:`planner.methods._nlp_replan`).
+_WARM_NLP_INTERVALS = (100, 50)
 
 
 class RequestProcessor:
@@ -188,7 +162,8 @@ class RequestProcessor:
 
         for name in self.robot_names():
             self.dynamics(name)
-            TrajectoryNLP.build(self.robot(name), _WARM_NLP_INTERVALS)
+            for N in _WARM_NLP_INTERVALS:
+                TrajectoryNLP.build(self.robot(name), N)
 
     # ----------------------------------------------------------------- caches
     def _load(self, source: str) -> Any:
@@ -263,7 +238,13 @@ class RequestProcessor:
         return task
 
     # ----------------------------------------------------------------- requests
-    def process(self, kind: str, payload: bytes, received: float | None = None) -> Outcome:
+    def process(
+        self,
+        kind: str,
+        payload: bytes,
+        received: float | None = None,
+        previous: StoredPlan | None = None,
+    ) -> Outcome:
         """Answer one request body.
 
         Parameters
@@ -274,6 +255,8 @@ class RequestProcessor:
             The request body.
         received
             ``time.monotonic()`` at receipt (default now); the time budget counts from it.
+        previous
+            The plan a re-plan request's ``replan.from`` names, if the caller holds it.
 
         Returns
         -------
@@ -282,6 +265,7 @@ class RequestProcessor:
         """
         received = time.monotonic() if received is None else received
         fields: dict[str, Any] = {"id": None, "robot": None, "task": None, "method": None}
+        kept: list[StoredPlan] = []
         events: Counter[str] = Counter()
         caught: list[warnings.WarningMessage] = []
         try:
@@ -292,17 +276,26 @@ class RequestProcessor:
             ):
                 if catch is not None:
                     warnings.simplefilter("always", RuntimeWarning)
-                body = self._answer(kind, payload, received, fields)
+                body = self._answer(kind, payload, received, fields, previous, kept)
         except Exception as exc:
             if wire.wire_code(exc) == "internal":
                 log.exception("internal error on %s request id=%s", kind, fields["id"])
             decoding = fields["robot"] is None  # set right after a request is decoded
             return Outcome.error(exc, _count_warnings(fields, events, caught), decoding=decoding)
-        return Outcome(True, body, "ok", _count_warnings(fields, events, caught))
+        fields = _count_warnings(fields, events, caught)
+        return Outcome(True, body, "ok", fields, kept[0] if kept else None)
 
-    def _answer(self, kind: str, payload: bytes, received: float, fields: dict[str, Any]) -> bytes:
+    def _answer(
+        self,
+        kind: str,
+        payload: bytes,
+        received: float,
+        fields: dict[str, Any],
+        previous: StoredPlan | None = None,
+        kept: list[StoredPlan] | None = None,
+    ) -> bytes:
         if kind == "plan":
-            return self._plan(payload, received, fields)
+            return self._plan(payload, received, fields, previous, kept)
         if kind == "check":
             return self._check(payload, received, fields)
         if kind == "robots":
@@ -311,12 +304,22 @@ class RequestProcessor:
             return wire.dumps(self.tasks_body())
         raise UnknownNameError(f"unknown query {kind!r}")
 
-    def _plan(self, payload: bytes, received: float, fields: dict[str, Any]) -> bytes:
+    def _plan(
+        self,
+        payload: bytes,
+        received: float,
+        fields: dict[str, Any],
+        previous: StoredPlan | None = None,
+        kept: list[StoredPlan] | None = None,
+    ) -> bytes:
         req = wire.decode_plan_request(payload, limits=self.limits)
         fields.update(id=req.id, robot=req.robot, task=req.task_label, method=req.method)
         robot = self.robot(req.robot)
         budget = req.allowed_planning_time or self.default_planning_time
         task = self.task(req.task.to_spec())
+        key = task_fingerprint(task)
+        if req.replan is not None and previous is not None:
+            previous.check(req.robot, key, req.replan.from_)
         duration, dt = float(task.duration), float(task.dt)
         if not duration <= self.max_task_duration:
             raise InvalidRequestError(
@@ -332,7 +335,8 @@ class RequestProcessor:
             )
         method = planner.get_method(req.method)
         opts = method.options(req.options)
-        cost = method.cost(robot, duration, dt, opts)
+        span = duration if req.replan is None else max(duration - req.replan.t, 0.0)
+        cost = method.cost(robot, span, dt, opts)
         self._refuse_unaffordable(cost, duration, dt, budget, received)
         reserve = cost.reserve  # kept back from the method's deadline (module notes)
         dynamics = self.dynamics(req.robot)
@@ -353,9 +357,19 @@ class RequestProcessor:
                     f"({started - received:.3f} s after receipt)",
                     field="allowed_planning_time",
                 )
-            plan = planner.plan_request(
-                req, robot=robot, dynamics=dynamics, task=task, time_budget=remaining - reserve
-            )
+            if req.replan is None:
+                plan = planner.plan_request(
+                    req, robot=robot, dynamics=dynamics, task=task, time_budget=remaining - reserve
+                )
+            else:
+                plan = replan_request(
+                    req,
+                    None if previous is None else previous.plan,
+                    robot=robot,
+                    dynamics=dynamics,
+                    task=task,
+                    time_budget=remaining - reserve,
+                )
         finally:
             if serialize:
                 self._gil_bound.release()
@@ -366,6 +380,8 @@ class RequestProcessor:
                 f"allowed_planning_time = {fmt(budget)} s",
                 field="allowed_planning_time",
             )
+        if req.id is not None and kept is not None:
+            kept.append(StoredPlan.of(plan, key))
         timing = {"queue": started - received, "plan": done - started}
         timing["total"] = time.monotonic() - received
         return wire.encode_plan_reply(plan, request_id=req.id, timing=timing)

@@ -62,6 +62,7 @@ from models.errors import InvalidRequestError, UnknownNameError
 from planner.methods import method_names
 from service import wire
 from service.errors import ServiceBusyError, ServiceError
+from service.plan_store import DEFAULT_MAX_BYTES, DEFAULT_MAX_PLANS, PlanStore
 from service.processor import Outcome, RequestProcessor
 from service.workers import EXECUTORS, WorkerPool
 from service.zconfig import ConfigLike, server_config
@@ -117,6 +118,9 @@ class PlannerServer:
         Seconds [s] :meth:`close` lets running requests finish before it stops them.
     robots, default_planning_time, max_task_duration, max_intervals, limits
         See :class:`RequestProcessor`.
+    plan_store_size, plan_store_mb
+        Most plans kept for re-plans, and their most memory [MiB]
+        (:mod:`service.plan_store`; 0 keeps none).
     """
 
     def __init__(
@@ -136,6 +140,8 @@ class PlannerServer:
         max_task_duration: float = 3600.0,
         max_intervals: int = 100_000,
         limits: wire.WireLimits = wire.DEFAULT_LIMITS,
+        plan_store_size: int = DEFAULT_MAX_PLANS,
+        plan_store_mb: float = DEFAULT_MAX_BYTES / 2**20,
     ) -> None:
         prefix = prefix.strip("/")
         if (
@@ -178,6 +184,7 @@ class PlannerServer:
             serialize_gil_bound=(executor == "thread"),
         )
         self.limits = limits
+        self.store = PlanStore(plan_store_size, int(plan_store_mb * 2**20))
         self._zconfig = server_config(
             config,
             connect=connect,
@@ -208,7 +215,9 @@ class PlannerServer:
         if self._session is not None:
             return self
         self.processor.robot_names()  # load the configured robots now: fail early
-        pool = WorkerPool(self.executor, self.workers, self.processor, warm=self.warm)
+        pool = WorkerPool(
+            self.executor, self.workers, self.processor, warm=self.warm, store=self.store
+        )
         pool.start()
         self._pool = pool
         try:
@@ -302,7 +311,11 @@ class PlannerServer:
         """Answer one request body in this thread, without Zenoh (tests, embedding)."""
         if kind == "status":
             return Outcome(True, wire.dumps(self.status()), "ok", {})
-        return self.processor.process(kind, payload, received)
+        return self.store.serve(
+            kind,
+            payload,
+            lambda previous: self.processor.process(kind, payload, received, previous),
+        )
 
     # ----------------------------------------------------------------- zenoh side
     def _callback(self, kind: str) -> Callable[[zenoh.Query], None]:

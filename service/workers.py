@@ -22,6 +22,13 @@ A worker acknowledges each request before it plans it. When a worker process die
 A worker exits when the server process goes away (end of file on its pipe) and ignores
 SIGINT (a Ctrl-C reaches the whole process group: the server decides).
 
+Re-plans
+--------
+The pool holds the service's :class:`~service.plan_store.PlanStore` (in the server
+process): the slot that takes a re-plan request looks up the plan it names and sends it
+to the worker with the request; the plan a worker sends back with its reply is kept
+there (see :mod:`service.plan_store` for why the store is not in the workers).
+
 Shutdown
 --------
 :meth:`WorkerPool.close` cancels the requests still queued, lets the running ones finish
@@ -33,6 +40,7 @@ down"), and the pool closes within about ``grace`` + 1 s.
 
 from __future__ import annotations
 
+import functools
 import logging
 import multiprocessing
 import os
@@ -45,6 +53,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from service.errors import ServiceBusyError, ServiceError
+from service.plan_store import PlanStore, StoredPlan
 from service.processor import Outcome, RequestProcessor
 
 __all__ = ["EXECUTORS", "WorkerPool"]
@@ -144,6 +153,9 @@ class WorkerPool:
         Warm each worker (robots, dynamics, default NLP builds) before it is ready.
     start_timeout
         Seconds a worker process may take to start and warm up [s].
+    store
+        The plans kept for re-plans (default: a :class:`~service.plan_store.PlanStore`
+        with its default bounds).
     """
 
     def __init__(
@@ -154,8 +166,10 @@ class WorkerPool:
         *,
         warm: bool = True,
         start_timeout: float = 600.0,
+        store: PlanStore | None = None,
     ) -> None:
         self.executor = executor
+        self.store = store if store is not None else PlanStore()
         self.workers = int(workers)
         self.processor = processor
         self.warm = bool(warm)
@@ -262,10 +276,11 @@ class WorkerPool:
             try:
                 if self._closing.is_set():
                     outcome = _shutting_down()
-                elif self.executor == "thread":
-                    outcome = self.processor.process(kind, payload, received)
                 else:
-                    outcome = self._in_process(slot, (kind, payload, received))
+                    request = (kind, payload, received)
+                    outcome = self.store.serve(
+                        kind, payload, functools.partial(self._run, slot, request)
+                    )
             except ServiceError as exc:  # a worker could not be restarted
                 outcome = _shutting_down() if self._closing.is_set() else Outcome.error(exc)
             except Exception as exc:  # a bug of the pool itself: answer, keep the slot
@@ -277,7 +292,15 @@ class WorkerPool:
                     self._running.discard(future)
             _settle(future, outcome)
 
-    def _in_process(self, slot: int, job: tuple[str, bytes, float]) -> Outcome:
+    def _run(
+        self, slot: int, job: tuple[str, bytes, float], previous: StoredPlan | None
+    ) -> Outcome:
+        """One request on this slot's thread or worker, with the plan it re-plans."""
+        if self.executor == "thread":
+            return self.processor.process(*job, previous)
+        return self._in_process(slot, (*job, previous))
+
+    def _in_process(self, slot: int, job: tuple[str, bytes, float, Any]) -> Outcome:
         for _attempt in range(3):  # a request the worker never started is re-run
             worker = self._live_worker(slot)
             started = False

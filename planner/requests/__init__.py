@@ -35,6 +35,7 @@ from planner.requests.plan import (
     Fault,
     PlanRequest,
     Reference,
+    Replan,
     StartState,
 )
 from planner.requests.tasks import Samples, TaskSpec, Waypoints
@@ -59,6 +60,7 @@ __all__ = [
     "PlanRequest",
     "PseudoinverseOptions",
     "Reference",
+    "Replan",
     "Samples",
     "Seabed",
     "StartState",

@@ -52,7 +52,7 @@ from .common import (
     Params,
     RequestId,
 )
-from .environment import Environment
+from .environment import Environment, Position
 from .tasks import TaskSpec
 
 __all__ = [
@@ -63,6 +63,7 @@ __all__ = [
     "Fault",
     "PlanRequest",
     "Reference",
+    "Replan",
     "StartState",
 ]
 
@@ -236,6 +237,30 @@ Budget = Annotated[
 ]
 
 
+class Replan(Declared):
+    """Re-plan the rest of an earlier plan's task from ``start_state`` at task time ``t``
+    (with the request's ``faults``: the whole fault set now known).
+
+    The service keeps the last plans it sent, by request id, and warm-starts from the one
+    named; when it no longer holds it the plan is solved cold (``stats.replan.previous``
+    is ``"not held"``) with the task placed at ``origin``, or, without ``origin``, so that
+    it passes through the measured end-effector position at ``t``.
+    """
+
+    from_: RequestId = Field(
+        alias="from", description="The id of an earlier plan request (its reply's id)."
+    )
+    t: Annotated[
+        Float,
+        Field(ge=0.0, le=MAX_TIME, description=f"Task time [s] of start_state, [0, {MAX_TIME:g}]."),
+    ]
+    origin: Position = Field(
+        None,
+        description="NED position [m] the task was placed at (the earlier reply's "
+        "stats.replan.origin, or its ee_ref[0]), for a cold re-plan.",
+    )
+
+
 def _schema_required(schema: dict[str, Any]) -> None:
     # "schema" has a default for Python callers; on the wire it is required
     schema["required"] = ["schema", *schema.get("required", [])]
@@ -266,6 +291,18 @@ class PlanRequest(DeclaredRoot):
     options: Params | None = Field(None, description="The method's options.")
     allowed_planning_time: Budget | None = None
     environment: Environment = Field(None, description="Seabed, obstacles and clearance.")
+    replan: Replan = Field(
+        None, description="Re-plan an earlier plan from start_state (start_state required)."
+    )
+
+    @model_validator(mode="after")
+    def _replan_needs_a_state(self) -> PlanRequest:
+        if self.replan is not None and (self.start_state is None or self.start_state.q is None):
+            raise custom_error(
+                "start_state: required with replan (the measured state at replan.t)",
+                "start_state",
+            )
+        return self
 
     @field_validator("method", mode="plain")
     @classmethod

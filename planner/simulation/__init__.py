@@ -10,6 +10,7 @@ module             holds
 ``control``        the controller interface and computed torque + allocation QP
 ``saturation``     the paper's dynamic-state-feedback saturation law (eqs. 27-37)
 ``references``     the plan's references at the control instants
+``replanning``     :class:`ReplanPolicy`: unforeseen faults, detection, re-plans
 ``gains``          default and requested gains, saturation constants
 ``noise``          sensor noise channels and presets
 ``rollout``        the :class:`Rollout` result and :func:`rollout_metrics`
@@ -20,6 +21,7 @@ from planner.simulation.gains import default_gains, saturation_constants
 from planner.simulation.loop import CONTROLLERS, ClosedLoop, simulate
 from planner.simulation.noise import NOISE_CHANNELS, PAPER_NOISE
 from planner.simulation.plant import THRUSTER_MODELS
+from planner.simulation.replanning import ReplanPolicy
 from planner.simulation.rollout import Rollout, rollout_metrics
 
 __all__ = [
@@ -28,6 +30,7 @@ __all__ = [
     "PAPER_NOISE",
     "THRUSTER_MODELS",
     "ClosedLoop",
+    "ReplanPolicy",
     "Rollout",
     "default_gains",
     "rollout_metrics",

@@ -53,6 +53,7 @@ from planner.simulation.plant import (
     perturbed_robot,
 )
 from planner.simulation.references import References
+from planner.simulation.replanning import Replanner, ReplanPolicy
 from planner.simulation.rollout import Rollout, metrics_of
 from planner.simulation.saturation import JerkReferences, SaturationLaw, build_saturation_terms
 from problems.allocation import AllocationQP
@@ -195,6 +196,7 @@ class ClosedLoop:
         gains: Mapping | None = None,
         duration: float | None = None,
         initial_state: Mapping[str, Any] | None = None,
+        replanning: ReplanPolicy | None = None,
     ) -> Rollout:
         """Simulate ``plan`` in closed loop; see :func:`simulate` for the arguments."""
         robot = self.robot
@@ -221,12 +223,21 @@ class ClosedLoop:
         x0 = self._initial_state(plan, initial_state)
         sub_t = t[:-1, None] + self.dt * np.arange(self.n_sub)[None, :]  # (K, n_sub)
         plant_masks = robot.fault_mask(faults, sub_t.ravel()).reshape(K, self.n_sub, p)
-        ctrl_masks = robot.fault_mask(faults, t[:-1]).reshape(K, p)
+        replanner = None
+        known = faults
+        if replanning is not None:
+            if self.controller_name != "computed-torque":
+                raise InvalidRequestError(
+                    "replanning: needs controller='computed-torque'", field="replanning"
+                )
+            replanner = Replanner(replanning, robot, self.nominal, plan, tuple(faults), t, refs)
+            known = replanner.controller_faults()
+        ctrl_masks = robot.fault_mask(known, t[:-1]).reshape(K, p)
         meas_noise = sensor.draw(self.seed, K)
 
         t_wall = time.perf_counter()
         controller = self._controller(plan, refs, g)
-        flight = self._fly(controller, x0, meas_noise, ctrl_masks, plant_masks)
+        flight = self._fly(controller, x0, meas_noise, ctrl_masks, plant_masks, replanner)
         wall = time.perf_counter() - t_wall
 
         X, F_cmd = flight.X, flight.F_cmd
@@ -281,6 +292,7 @@ class ClosedLoop:
             "allocation_status": flight.statuses,
             "diverged": bool(not np.all(np.isfinite(X))),
             **controller.metrics(flight.unmet),
+            **(replanner.metrics() if replanner is not None else {}),
         }
         return Rollout(**fields, settings=settings, metrics=metrics)
 
@@ -311,13 +323,15 @@ class ClosedLoop:
         meas_noise: np.ndarray,
         ctrl_masks: np.ndarray,
         plant_masks: np.ndarray,
+        replanner: Replanner | None = None,
     ) -> _Flight:
         """Run the loop from ``x0`` for ``K = len(meas_noise)`` control periods.
 
         ``meas_noise`` (K, 2 (6+n)) is added to the true ``[q, w]``; ``ctrl_masks`` (K, p)
         is the health mask the controller knows, ``plant_masks`` (K, n_sub, p) the one
         the plant enforces per RK4 step. A non-finite plant state stops the loop: the
-        rest of the record is NaN (``diverged`` in the metrics).
+        rest of the record is NaN (``diverged`` in the metrics). ``replanner`` (unforeseen
+        faults) sees every measurement before the command.
         """
         nd, p = self.robot.n_dof, self.robot.n_actuators
         K = meas_noise.shape[0]
@@ -331,6 +345,8 @@ class ClosedLoop:
         x = x0
         for k in range(K):
             y = x[: 2 * nd] + meas_noise[k]
+            if replanner is not None:
+                replanner.step(k, y)
             cmd = controller.command(k, y, ctrl_masks[k])
             statuses[cmd.status] = statuses.get(cmd.status, 0) + 1
             unmet[k] = cmd.unmet
@@ -362,6 +378,7 @@ def simulate(
     duration: float | None = None,
     dynamics_options: Mapping[str, bool] | None = None,
     initial_state: Mapping[str, Any] | None = None,
+    replanning: ReplanPolicy | None = None,
 ) -> Rollout:
     """Simulate ``plan`` on ``robot`` in closed loop.
 
@@ -404,6 +421,12 @@ def simulate(
         ``added_mass``, ``drag``, ``restoring`` switches for plant and controller.
     initial_state
         ``{"q": ..., "w": ...}`` of the plant; default the plan's start.
+    replanning
+        A :class:`~planner.simulation.replanning.ReplanPolicy`: the faults the plan does
+        not list are unforeseen, the controller learns of each after its detection delay,
+        asks for a re-plan from its measurement and switches when the answer arrives
+        (computed-torque controller only; see :mod:`planner.simulation.replanning`).
+        Default None: every fault known in advance (as without it before).
 
     Returns
     -------
@@ -434,4 +457,5 @@ def simulate(
         gains=gains,
         duration=duration,
         initial_state=initial_state,
+        replanning=replanning,
     )
