@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from planner.comparison.scenarios import Scenario
+from planner.comparison.unforeseen import replan_lines
 
 __all__ = [
     "TABLE_COLUMNS",
@@ -146,8 +147,10 @@ def check_claims(scn: Scenario, rows: dict) -> list[dict]:
             if not isinstance(w, int | float):
                 detail = f"{c['less_than']}: {c['metric']} not available"
             else:
-                holds = bool(v < w)
-                detail = f"{c['metric']}: {c['method']} {v:.4g} vs {c['less_than']} {w:.4g}"
+                f = float(c.get("factor", 1.0))
+                holds = bool(v < f * w)
+                times = f"{f:g} x " if f != 1.0 else ""
+                detail = f"{c['metric']}: {c['method']} {v:.4g} vs {times}{c['less_than']} {w:.4g}"
         elif "at_most" in c:
             holds = bool(v <= float(c["at_most"]))
             detail = f"{c['metric']}: {c['method']} {v:.4g} (at most {c['at_most']})"
@@ -171,6 +174,7 @@ def report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> s
     errs = [(k, r["error"]) for k, r in rows.items() if r.get("error")]
     if errs:
         out += ["", "failures:"] + [f"  {k}: {e}" for k, e in errs]
+    out += replan_lines(rows)
     if claims:
         out += ["", "paper's claims in this run:"]
         for c in claims:

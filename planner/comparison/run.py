@@ -27,6 +27,7 @@ from planner.comparison.report import (
     write_report_files,
 )
 from planner.comparison.scenarios import Scenario, load_scenario
+from planner.comparison.unforeseen import planning_faults, policy
 from planner.drawing import posture_strip
 from planner.plan_result import Plan
 from planner.plots import plot_all, series_from
@@ -172,7 +173,7 @@ def _run_method(
             robot,
             scn.task,
             method=spec["method"],
-            faults=faults,
+            faults=planning_faults(spec, faults),
             options=spec["options"] or None,
             dynamics=None,
         )
@@ -193,6 +194,7 @@ def _run_method(
             noise=scn.noise,
             gains=sim_opts.get("gains"),
             duration=sim_opts.get("duration"),
+            replanning=policy(spec),
         )
     except Exception as e:
         row.update(status="sim-failed", error=f"simulate: {type(e).__name__}: {e}")

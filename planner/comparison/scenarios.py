@@ -47,6 +47,7 @@ import tomllib
 from models.errors import InvalidRequestError, UnknownNameError
 from models.robot import Robot
 from models.robot_file import load_robot
+from planner.comparison.unforeseen import METHOD_KEYS, check_method
 
 __all__ = ["Scenario", "list_scenarios", "load_scenario"]
 
@@ -67,8 +68,8 @@ _SCENARIO_KEYS = {
     "reference",
 }
 _SIM_KEYS = {"dt", "control_dt", "duration", "allocation_backend", "gains"}
-_METHOD_KEYS = {"method", "label", "options"}
-_CLAIM_KEYS = {"text", "metric", "method", "less_than", "at_most", "at_least"}
+_METHOD_KEYS = {"method", "label", "options"} | METHOD_KEYS
+_CLAIM_KEYS = {"text", "metric", "method", "less_than", "factor", "at_most", "at_least"}
 
 
 @dataclass(frozen=True)
@@ -212,6 +213,7 @@ def _methods(tables: Any) -> list[dict]:
                 "method": m["method"],
                 "label": m.get("label", m["method"]),
                 "options": dict(m.get("options", {})),
+                **check_method(m, f"scenario.methods[{i}]"),
             }
         )
     labels = [m["label"] for m in methods]
