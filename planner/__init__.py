@@ -11,7 +11,8 @@ from planner.comparison import Scenario, list_scenarios, load_scenario, run_comp
 from planner.methods import METHODS, get_method, method_names
 from planner.metrics import plan_metrics
 from planner.plan_result import Plan
-from planner.simulation import ClosedLoop, Rollout, simulate
+from planner.replan import TaskAnchor, replan
+from planner.simulation import ClosedLoop, ReplanPolicy, Rollout, simulate
 from planner.tasks import (
     FourierSeries,
     Task,
@@ -27,9 +28,11 @@ __all__ = [
     "ClosedLoop",
     "FourierSeries",
     "Plan",
+    "ReplanPolicy",
     "Rollout",
     "Scenario",
     "Task",
+    "TaskAnchor",
     "fourier_series",
     "frequency_split",
     "get_method",
@@ -42,6 +45,7 @@ __all__ = [
     "plan",
     "plan_metrics",
     "plan_request",
+    "replan",
     "run_comparison",
     "simulate",
 ]

@@ -36,6 +36,7 @@ from planner.comparison.report import (
 )
 from planner.comparison.scenarios import Scenario, load_scenario, method_spec
 from planner.comparison.tracking import plan_errors, rollout_errors
+from planner.comparison.unforeseen import planning_faults, policy
 from planner.drawing import posture_strip
 from planner.plan_result import Plan
 from planner.plots import plot_all, series_from
@@ -211,7 +212,7 @@ def _run_method(spec: dict, scn: Scenario, robot: Robot, loops: _Loops | None) -
             robot,
             scn.task,
             method=spec["method"],
-            faults=faults,
+            faults=planning_faults(spec, faults),
             options=spec["options"] or None,
             start_state=scn.start_state,
             dynamics=None,
@@ -235,6 +236,7 @@ def _run_method(spec: dict, scn: Scenario, robot: Robot, loops: _Loops | None) -
             noise=scn.noise,
             gains=spec.get("gains") or sim_opts.get("gains"),
             duration=sim_opts.get("duration"),
+            replanning=policy(spec),
         )
     except Exception as e:
         row.update(status="sim-failed", error=f"simulate: {type(e).__name__}: {e}")

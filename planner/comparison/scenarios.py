@@ -62,6 +62,7 @@ import tomllib
 from models.errors import InvalidRequestError, UnknownNameError
 from models.robot import Robot
 from models.robot_file import load_robot
+from planner.comparison.unforeseen import METHOD_KEYS, check_method
 
 __all__ = ["Scenario", "list_scenarios", "load_scenario", "method_spec"]
 
@@ -85,7 +86,15 @@ _SCENARIO_KEYS = {
 _SIM_KEYS = {"dt", "control_dt", "duration", "allocation_backend", "gains", "controller"}
 #: Plan and flight arrays a ``differs_from`` claim may compare.
 _PLAN_ARRAYS = {"plan.F", "plan.q", "plan.w", "plan.w_dot", "F_cmd", "F_delivered", "q", "w"}
-_METHOD_KEYS = {"method", "label", "options", "faults", "actuator_limits", "controller", "gains"}
+_METHOD_KEYS = {
+    "method",
+    "label",
+    "options",
+    "faults",
+    "actuator_limits",
+    "controller",
+    "gains",
+} | METHOD_KEYS
 _CLAIM_KEYS = {
     "text",
     "metric",
@@ -95,6 +104,7 @@ _CLAIM_KEYS = {
     "at_least",
     "differs_from",
     "why",
+    "factor",
 }
 
 
@@ -265,6 +275,7 @@ def _methods(tables: Any) -> list[dict]:
                 actuator_limits=dict(m["actuator_limits"]) if "actuator_limits" in m else None,
                 controller=m.get("controller"),
                 gains=dict(m["gains"]) if "gains" in m else None,
+                **check_method(m, f"scenario.methods[{i}]"),
             )
         )
     labels = [m["label"] for m in methods]
