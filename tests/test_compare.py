@@ -192,7 +192,10 @@ def test_compare_all_writes_the_reproduction_page(tmp_path):
     row = next(ln for ln in text.splitlines() if energy["text"] in ln)
     assert {True: "| yes |", False: "| **no** |"}[energy["holds"]] in row
     assert "Fourier series" in row  # the why
-    assert "| udmp-case1 | ok |" in text and "own RMS [m]" in text
+    # the row's status is the plan's own (the closed forms exceed the thrust limits here)
+    status = results[0]["status"]["udmp-case1"]
+    assert status in ("ok", "violations")
+    assert f"| udmp-case1 | {status} |" in text and "own RMS [m]" in text
     parser = argparse.ArgumentParser()
     compare_cli.add_arguments(parser)
     args = parser.parse_args(["--all", "--jobs", "1", "--no-plots", "--out", str(tmp_path / "o")])
