@@ -25,6 +25,16 @@ the length with Gauss-Legendre quadrature, plus an axial term on the end area. B
 ``|.|`` is not differentiable at 0, it is smoothed to ``sqrt(x^2 + eps^2)`` with
 ``eps = drag_smoothing`` (1e-3 m/s by default), which keeps the drag dissipative.
 
+Ocean currents (:mod:`models.currents`): the ``*_in_current`` Functions take the current
+``v_c`` (NED, m/s) as their last input. The hydrodynamic terms (added-mass inertia and
+Coriolis/Munk terms, vehicle damping, each link's strip drag) then act on every body's
+velocity relative to the water, ``v_r,i = v_i - [R_i^T v_c; 0]``, with the
+constant-current derivative ``nu_dot_c = [-S(omega) v_c^b; 0]`` in the added-mass inertia;
+the rigid-body terms keep the absolute velocity (Fossen's relative-velocity model, written
+out in :mod:`models.currents`). ``M`` does not depend on the current. The still-water
+Functions are the same source without the current's terms (a zero current gives the same
+numbers bit for bit).
+
 Every quantity is a named ``casadi.Function`` in ``Dynamics.functions``; the numpy
 methods call them and accept one state ``(6+n,)`` or a batch ``(N, 6+n)``.
 """
@@ -37,55 +47,45 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from models.currents import added_mass_current_terms, water_velocity
+from models.drag import link_drag, vehicle_drag
 from models.errors import InvalidRequestError
+from models.function_table import FunctionTable
 from models.robot import Robot, link_added_mass
 from models.spatial import (
     axis_rotation,
     cross_force,
     cross_motion,
+    euler_rates_matrix,
     force_to_parent,
     motion_to_child,
     rpy_matrix,
+    spatial_inertia,
 )
 
-__all__ = ["Dynamics", "euler_rates_matrix", "spatial_inertia"]
-
-
-def spatial_inertia(mass: float, r_cg: np.ndarray, inertia_cg: np.ndarray) -> np.ndarray:
-    """6x6 rigid-body inertia about the frame origin, ``[linear; angular]`` ordering.
-
-    ``[[m I, -m S(c)], [m S(c), I_c - m S(c) S(c)]]`` with ``c`` the centre of gravity.
-    """
-    c = np.asarray(r_cg, dtype=float)
-    S = np.array([[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]])
-    I6 = np.zeros((6, 6))
-    I6[:3, :3] = mass * np.eye(3)
-    I6[:3, 3:] = -mass * S
-    I6[3:, :3] = mass * S
-    I6[3:, 3:] = np.asarray(inertia_cg) - mass * S @ S
-    return I6
-
-
-def euler_rates_matrix(phi, theta):
-    """``J_2(Theta)``: body angular velocity -> ZYX Euler angle rates (paper eq. 4)."""
-    sp, cp, tt, ct = ca.sin(phi), ca.cos(phi), ca.tan(theta), ca.cos(theta)
-    return ca.vertcat(
-        ca.horzcat(1, sp * tt, cp * tt),
-        ca.horzcat(0, cp, -sp),
-        ca.horzcat(0, sp / ct, cp / ct),
-    )
+__all__ = ["CURRENT_FUNCTIONS", "Dynamics", "euler_rates_matrix", "spatial_inertia"]
 
 
 @dataclass(frozen=True)
 class _Body:
     inertia: np.ndarray  # (6, 6) about the frame origin, rigid + added
+    added: np.ndarray | None  # (6, 6) the added part (None without added mass)
     mass: float
     volume: float
     r_cg: np.ndarray
     r_cb: np.ndarray
 
 
-_GAUSS_POINTS = 5
+#: The Functions that take the current ``v_c`` [m/s, NED] as their last input (built on
+#: first use).
+CURRENT_FUNCTIONS = (
+    "inverse_dynamics_in_current",
+    "bias_in_current",
+    "coriolis_in_current",
+    "drag_vector_in_current",
+    "forward_dynamics_in_current",
+    "relative_velocity",
+)
 
 
 class Dynamics:
@@ -126,7 +126,9 @@ class Dynamics:
         self.n_dof = robot.n_dof
         self.n_actuators = robot.n_actuators
         self._bodies = self._make_bodies()
-        self.functions: dict[str, ca.Function] = self._build()
+        self.functions: FunctionTable = FunctionTable(
+            self._build(), CURRENT_FUNCTIONS, self._current_functions
+        )
         self.build_time = time.perf_counter() - t0
 
     # ------------------------------------------------------------------ construction
@@ -134,47 +136,20 @@ class Dynamics:
         r, rho = self.robot, self.robot.water_density
         v = r.vehicle
         I0 = spatial_inertia(v.mass, v.r_cg, v.inertia_cg)
-        if self.with_added_mass:
-            I0 = I0 + np.asarray(v.added_mass)
-        bodies = [_Body(I0, v.mass, v.volume, np.asarray(v.r_cg), np.asarray(v.r_cb))]
+        A0 = np.asarray(v.added_mass, dtype=float) if self.with_added_mass else None
+        if A0 is not None:
+            I0 = I0 + A0
+        bodies = [_Body(I0, A0, v.mass, v.volume, np.asarray(v.r_cg), np.asarray(v.r_cb))]
         for j in r.joints:
             lk = j.link
             Ii = spatial_inertia(lk.mass, lk.r_cg, lk.inertia_cg)
-            if self.with_added_mass:
-                Ii = Ii + link_added_mass(lk, rho)
-            bodies.append(_Body(Ii, lk.mass, lk.volume, np.asarray(lk.r_cg), np.asarray(lk.r_cb)))
+            Ai = link_added_mass(lk, rho) if self.with_added_mass else None
+            if Ai is not None:
+                Ii = Ii + Ai
+            bodies.append(
+                _Body(Ii, Ai, lk.mass, lk.volume, np.asarray(lk.r_cg), np.asarray(lk.r_cb))
+            )
         return bodies
-
-    def _sabs(self, x):
-        return ca.sqrt(x * x + self.drag_smoothing**2)
-
-    def _vehicle_drag(self, v):
-        veh = self.robot.vehicle
-        Dl = ca.DM(np.asarray(veh.linear_damping))
-        Dq = ca.DM(np.asarray(veh.quadratic_damping))
-        return -(ca.mtimes(Dl, v) + Dq * self._sabs(v) * v)
-
-    def _link_drag(self, link, v):
-        """Strip-theory drag force on a cylinder along x in its own frame (6,)."""
-        rho = self.robot.water_density
-        L, R = link.length, link.radius
-        xg, wg = np.polynomial.legendre.leggauss(_GAUSS_POINTS)
-        s_pts, s_w = 0.5 * L * (xg + 1.0), 0.5 * L * wg
-        vl, w = v[0:3], v[3:6]
-        F = ca.SX.zeros(3)
-        Mo = ca.SX.zeros(3)
-        k_n = 0.5 * rho * link.normal_drag_coefficient * 2.0 * R
-        for s, ws in zip(s_pts, s_w):
-            r = ca.DM([s, 0.0, 0.0])
-            vp = vl + ca.cross(w, r)
-            vn = ca.vertcat(0, vp[1], vp[2])
-            speed = ca.sqrt(vp[1] ** 2 + vp[2] ** 2 + self.drag_smoothing**2)
-            dF = -k_n * speed * vn * ws
-            F = F + dF
-            Mo = Mo + ca.cross(r, dF)
-        k_a = 0.5 * rho * link.axial_drag_coefficient * np.pi * R**2
-        F = F + ca.vertcat(-k_a * self._sabs(vl[0]) * vl[0], 0, 0)
-        return ca.vertcat(F, Mo)
 
     def _restoring_force(self, body: _Body, g_dir):
         """Gravity + buoyancy wrench on a body, in its frame; ``g_dir`` = NED z in body axes."""
@@ -197,8 +172,9 @@ class Dynamics:
             rel.append((R_rel, p_rel))
         return frames, rel
 
-    def _rnea(self, q, w, a, inertia: bool, drag: bool, restoring: bool):
-        """Generalised forces ``tau`` (6+n) for the enabled terms."""
+    def _rnea(self, q, w, a, inertia: bool, drag: bool, restoring: bool, current=None):
+        """Generalised forces ``tau`` (6+n) for the enabled terms; with ``current`` (3,
+        NED) the hydrodynamic terms act on each body's velocity relative to the water."""
         n = self.robot.n_joints
         frames, rel = self._kinematics(q)
         ez = ca.DM([0.0, 0.0, 1.0])
@@ -219,18 +195,26 @@ class Dynamics:
                     + cross_motion(v, S * w[5 + i])
                 )
             vs.append((v, acc))
+            # the water's velocity in this body's coordinates, and the body's relative to it
+            d = None if current is None else water_velocity(frames[i][0], current)
+            v_rel = v if d is None else v - d
             f = ca.SX.zeros(6)
             if inertia:
                 I6 = ca.DM(body.inertia)
                 f = f + ca.mtimes(I6, acc) + cross_force(v, ca.mtimes(I6, v))
+                if d is not None and body.added is not None:
+                    f = f + added_mass_current_terms(body.added, v, d)
             if restoring:
                 g_dir = ca.mtimes(frames[i][0].T, ez)
                 f = f - self._restoring_force(body, g_dir)
             if drag:
+                eps = self.drag_smoothing
                 fd = (
-                    self._vehicle_drag(v)
+                    vehicle_drag(self.robot.vehicle, v_rel, eps)
                     if i == 0
-                    else self._link_drag(self.robot.joints[i - 1].link, v)
+                    else link_drag(
+                        self.robot.joints[i - 1].link, self.robot.water_density, v_rel, eps
+                    )
                 )
                 f = f - fd
             fs.append(f)
@@ -321,6 +305,44 @@ class Dynamics:
         )
         return fns
 
+    def _current_functions(self) -> dict[str, ca.Function]:
+        """:data:`CURRENT_FUNCTIONS`: the current ``v_c`` (NED, m/s) is the last input."""
+        nd = self.n_dof
+        q, w, a = ca.SX.sym("q", nd), ca.SX.sym("w", nd), ca.SX.sym("w_dot", nd)
+        c = ca.SX.sym("v_c", 3)
+        zero = ca.SX.zeros(nd)
+        rd, rr = self.with_drag, self.with_restoring
+        tau_id = self._rnea(q, w, a, True, rd, rr, current=c)
+        bias = self._rnea(q, w, zero, True, rd, rr, current=c)
+        coriolis = self._rnea(q, w, zero, True, False, False, current=c)
+        drag = self._rnea(q, w, zero, False, True, False, current=c) if rd else ca.SX.zeros(nd)
+        R_nb = rpy_matrix(q[3], q[4], q[5])
+        w_rel = ca.vertcat(w[0:3] - ca.mtimes(R_nb.T, c), w[3:])
+        specs = {
+            "inverse_dynamics_in_current": ([q, w, a, c], tau_id, ["q", "w", "w_dot"], "tau"),
+            "bias_in_current": ([q, w, c], bias, ["q", "w"], "bias"),
+            "coriolis_in_current": ([q, w, c], coriolis, ["q", "w"], "Cw"),
+            "drag_vector_in_current": ([q, w, c], drag, ["q", "w"], "Dw"),
+            "relative_velocity": ([q, w, c], w_rel, ["q", "w"], "w_rel"),
+        }
+        fns = {
+            name: ca.Function(name, ins, [out], [*names, "v_c"], [out_name])
+            for name, (ins, out, names, out_name) in specs.items()
+        }
+        qm, wm, tm, cm = (
+            ca.MX.sym(n, k) for n, k in (("q", nd), ("w", nd), ("tau", nd), ("v_c", 3))
+        )
+        M = self.functions["mass_matrix"](qm)
+        acc = ca.solve(M, tm - fns["bias_in_current"](qm, wm, cm), "qr")
+        fns["forward_dynamics_in_current"] = ca.Function(
+            "forward_dynamics_in_current",
+            [qm, wm, tm, cm],
+            [acc],
+            ["q", "w", "tau", "v_c"],
+            ["w_dot"],
+        )
+        return fns
+
     # ------------------------------------------------------------------ numpy surface
     def _call(self, name: str, *args: np.ndarray) -> np.ndarray:
         fn = self.functions[name]
@@ -357,29 +379,62 @@ class Dynamics:
         """``M(q_m)`` (6+n, 6+n) [kg, kg m, kg m^2], rigid body plus added mass."""
         return self._call("mass_matrix", q)
 
-    def bias(self, q: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """``C(q,w) w + D(q,w) w + G(q)`` (6+n,) [N, N m]."""
-        return self._call("bias", q, w)
+    def _in(self, name: str, current: np.ndarray | None, *args: np.ndarray) -> np.ndarray:
+        """``name`` in still water (``current`` None) or its ``*_in_current`` Function."""
+        if current is None:
+            return self._call(name, *args)
+        return self._call(f"{name}_in_current", *args, current)
 
-    def coriolis(self, q: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """``C(q,w) w`` (rigid body and added mass) [N, N m]."""
-        return self._call("coriolis", q, w)
+    def bias(self, q: np.ndarray, w: np.ndarray, current: np.ndarray | None = None) -> np.ndarray:
+        """``C(q,w) w + D(q,w) w + G(q)`` (6+n,) [N, N m]; with ``current`` (3,) or (N, 3)
+        [m/s, NED] the hydrodynamic part at the velocity relative to the water, and the
+        added-mass term of the constant-current derivative (:mod:`models.currents`)."""
+        return self._in("bias", current, q, w)
 
-    def drag_vector(self, q: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """``D(q,w) w``: generalised drag (vehicle and links) [N, N m]; ``w^T D w >= 0``."""
-        return self._call("drag_vector", q, w)
+    def coriolis(
+        self, q: np.ndarray, w: np.ndarray, current: np.ndarray | None = None
+    ) -> np.ndarray:
+        """``C(q,w) w`` (rigid body and added mass) [N, N m]; in a ``current``
+        ``C_RB(nu) nu + C_A(nu_r) nu_r - M_A nu_dot_c``."""
+        return self._in("coriolis", current, q, w)
+
+    def drag_vector(
+        self, q: np.ndarray, w: np.ndarray, current: np.ndarray | None = None
+    ) -> np.ndarray:
+        """``D(q,w) w``: generalised drag (vehicle and links) [N, N m]; ``w^T D w >= 0``.
+        In a ``current`` every body's drag at its velocity relative to the water."""
+        return self._in("drag_vector", current, q, w)
 
     def restoring(self, q: np.ndarray) -> np.ndarray:
         """``G(q)``: generalised gravity and buoyancy [N, N m]."""
         return self._call("restoring", q)
 
-    def inverse_dynamics(self, q: np.ndarray, w: np.ndarray, w_dot: np.ndarray) -> np.ndarray:
-        """``tau = M w' + C w + D w + G`` (6+n,) [N, N m]."""
-        return self._call("inverse_dynamics", q, w, w_dot)
+    def inverse_dynamics(
+        self,
+        q: np.ndarray,
+        w: np.ndarray,
+        w_dot: np.ndarray,
+        current: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """``tau = M w' + C w + D w + G`` (6+n,) [N, N m] (in a ``current`` [m/s, NED]:
+        hydrodynamic terms relative to the water)."""
+        return self._in("inverse_dynamics", current, q, w, w_dot)
 
-    def forward_dynamics(self, q: np.ndarray, w: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """``w' = M^{-1} (tau - C w - D w - G)`` [m/s^2, rad/s^2]."""
-        return self._call("forward_dynamics", q, w, tau)
+    def forward_dynamics(
+        self,
+        q: np.ndarray,
+        w: np.ndarray,
+        tau: np.ndarray,
+        current: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """``w' = M^{-1} (tau - C w - D w - G)`` [m/s^2, rad/s^2] (in a ``current``
+        [m/s, NED]: hydrodynamic terms relative to the water)."""
+        return self._in("forward_dynamics", current, q, w, tau)
+
+    def relative_velocity(self, q: np.ndarray, w: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """``w_r = w - [R^T v_c; 0; 0]``: the quasi-velocities relative to the water
+        (vehicle linear part minus the current in body axes) [m/s, rad/s]."""
+        return self._call("relative_velocity", q, w, current)
 
     def velocity_transform(self, q: np.ndarray) -> np.ndarray:
         """``B(q) = blkdiag(J_1, J_2, I)`` with ``q' = B w`` (paper eqs. 2-4)."""

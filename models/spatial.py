@@ -16,6 +16,7 @@ parent coordinates) transforms motion parent -> child by
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 __all__ = [
     "Rx",
@@ -24,10 +25,12 @@ __all__ = [
     "axis_rotation",
     "cross_force",
     "cross_motion",
+    "euler_rates_matrix",
     "force_to_parent",
     "motion_to_child",
     "rpy_matrix",
     "skew",
+    "spatial_inertia",
 ]
 
 
@@ -92,3 +95,28 @@ def force_to_parent(R, p, f):
     """Transform force ``f`` (child coordinates) to the parent frame."""
     Fp = ca.mtimes(R, f[0:3])
     return ca.vertcat(Fp, ca.cross(p, Fp) + ca.mtimes(R, f[3:6]))
+
+
+def spatial_inertia(mass: float, r_cg: np.ndarray, inertia_cg: np.ndarray) -> np.ndarray:
+    """6x6 rigid-body inertia about the frame origin, ``[linear; angular]`` ordering.
+
+    ``[[m I, -m S(c)], [m S(c), I_c - m S(c) S(c)]]`` with ``c`` the centre of gravity.
+    """
+    c = np.asarray(r_cg, dtype=float)
+    S = np.array([[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]])
+    I6 = np.zeros((6, 6))
+    I6[:3, :3] = mass * np.eye(3)
+    I6[:3, 3:] = -mass * S
+    I6[3:, :3] = mass * S
+    I6[3:, 3:] = np.asarray(inertia_cg) - mass * S @ S
+    return I6
+
+
+def euler_rates_matrix(phi, theta):
+    """``J_2(Theta)``: body angular velocity -> ZYX Euler angle rates (paper eq. 4)."""
+    sp, cp, tt, ct = ca.sin(phi), ca.cos(phi), ca.tan(theta), ca.cos(theta)
+    return ca.vertcat(
+        ca.horzcat(1, sp * tt, cp * tt),
+        ca.horzcat(0, cp, -sp),
+        ca.horzcat(0, sp / ct, cp / ct),
+    )
