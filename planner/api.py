@@ -102,11 +102,16 @@ def plan(
     dynamics
         A prebuilt :class:`models.Dynamics` for this robot (saves the build).
     environment
-        Seabed, obstacles and clearance (:class:`planner.requests.Environment` or its dict:
-        ``{"seabed": {"depth": 8.0}, "obstacles": [{"sphere": {"center": [...], "radius":
-        0.3}}], "clearance": 0.1}``, NED [m]). ``udmp-nlp`` keeps the hull and every link
-        clear of them, of the hull and of each other; every method's ``stats`` report
-        what a plan hits (``feasible``, ``violations``).
+        Seabed, obstacles, clearance and current (:class:`planner.requests.Environment` or
+        its dict: ``{"seabed": {"depth": 8.0}, "obstacles": [{"sphere": {"center": [...],
+        "radius": 0.3}}], "clearance": 0.1, "current": [0.0, 0.3, 0.0]}``, NED [m] and
+        [m/s]). ``udmp-nlp`` keeps the hull and every link clear of them, of the hull and
+        of each other; every method's ``stats`` report what a plan hits (``feasible``,
+        ``violations``). Every method plans in the current (a constant, uniform ocean
+        current: hydrodynamic forces at the velocity relative to the water); one the
+        healthy actuators cannot hold station against is refused
+        (:class:`~models.errors.InfeasibleProblemError`, ``field="environment.current"``),
+        and ``stats["current"]`` reports the share of the thrust holding station takes.
 
     Returns
     -------

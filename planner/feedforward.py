@@ -6,6 +6,11 @@ pseudoinverse of eq. (29), ``F = Psi E^T (E Psi E^T)^+ tau`` with
 computed from the previous interval's forces. Forces are *not* clipped: a closed-form
 plan reports where it needs more than its actuators give (see the plan metrics).
 
+In an ocean current the inverse dynamics are those in the current (hydrodynamic terms at
+the velocity relative to the water, :mod:`models.currents`), the current (NED, m/s)
+being three more numbers of the scan's parameters (one compiled scan serves every current;
+still water keeps the scan of before).
+
 The intervals depend on each other through ``hbar``, so the whole grid runs as one
 compiled sequential scan (:func:`feedforward_block`: a CasADi ``mapaccum`` of one
 interval's inverse dynamics, allocation and saturation update), a few calls per plan with
@@ -41,23 +46,30 @@ class Feedforward:
     unmet_max: float
 
 
-def feedforward_block(dyn: Dynamics, block: int = FEEDFORWARD_BLOCK) -> ca.Function:
-    """``(s0, U, p) -> (S, Y)`` over ``block`` intervals, ``feedforward_block<block>``.
+def feedforward_block(
+    dyn: Dynamics, block: int = FEEDFORWARD_BLOCK, current: bool = False
+) -> ca.Function:
+    """``(s0, U, p) -> (S, Y)`` over ``block`` intervals, ``feedforward_block<block>``
+    (``feedforward_current_block<block>`` with ``current``).
 
     One interval: ``s = [hbar; |dH/dF|_prev]`` (2p), ``u = [q; w; w_dot; mask]``
-    (3 nd + p), ``p = [F_min; F_max; saturation]`` (2p + 1, saturation 0 or 1);
-    ``y = [F; tau - E F; tau]`` (p + 2 nd). Start from ``s0 = [1..1; 0..0]``.
+    (3 nd + p), ``p = [F_min; F_max; saturation (; v_c)]`` (2p + 1 (+ 3), saturation 0 or
+    1, ``v_c`` the current NED [m/s]); ``y = [F; tau - E F; tau]`` (p + 2 nd). Start from
+    ``s0 = [1..1; 0..0]``.
     """
     nd, na = dyn.n_dof, dyn.n_actuators
     E = dyn.robot.allocation_matrix
     s = ca.SX.sym("s", 2 * na)
     u = ca.SX.sym("u", 3 * nd + na)
-    p = ca.SX.sym("p", 2 * na + 1)
+    p = ca.SX.sym("p", 2 * na + 1 + (3 if current else 0))
     hbar, g_prev = s[:na], s[na:]
     q, w, w_dot, mask = u[:nd], u[nd : 2 * nd], u[2 * nd : 3 * nd], u[3 * nd :]
     limits = ca.horzcat(p[:na], p[na : 2 * na])
     saturation = p[2 * na]
-    tau = dyn.functions["inverse_dynamics"](q, w, w_dot)
+    if current:
+        tau = dyn.functions["inverse_dynamics_in_current"](q, w, w_dot, p[2 * na + 1 :])
+    else:
+        tau = dyn.functions["inverse_dynamics"](q, w, w_dot)
     X = weighted_pseudoinverse_sx(E, mask / hbar)  # (p, nd)
     F = ca.mtimes(X, tau)
     unmet = tau - ca.mtimes(ca.DM(E), F)
@@ -65,7 +77,8 @@ def feedforward_block(dyn: Dynamics, block: int = FEEDFORWARD_BLOCK) -> ca.Funct
     s_next = ca.vertcat(
         ca.if_else(saturation, hbar_next, ca.DM.ones(na)), ca.if_else(saturation, g, 0 * g)
     )
-    step = ca.Function("feedforward", [s, u, p], [s_next, ca.vertcat(F, unmet, tau)])
+    name = "feedforward_current" if current else "feedforward"
+    step = ca.Function(name, [s, u, p], [s_next, ca.vertcat(F, unmet, tau)])
     return block_function(step, block)
 
 
@@ -78,10 +91,12 @@ def feedforward_forces(
     w_dot: np.ndarray,
     faults=(),
     saturation: bool = True,
+    current: np.ndarray | None = None,
 ) -> Feedforward:
     """Actuator forces on the intervals ``[t_k, t_k+1)`` (N, p) from the node states.
 
-    ``robot`` may differ from ``dyn.robot`` in its actuator limits only.
+    ``robot`` may differ from ``dyn.robot`` in its actuator limits only; ``current`` (3,)
+    NED [m/s] is the ocean current (None: still water).
     """
     N = len(t) - 1
     nd, na = robot.n_dof, robot.n_actuators
@@ -96,14 +111,19 @@ def feedforward_forces(
     K = FEEDFORWARD_BLOCK
     if not all(np.isfinite(a[:N]).all() for a in (q, w, w_dot)):
         dyn.inverse_dynamics(q[:N], w[:N], w_dot[:N])  # raises, naming the argument
+    in_current = current is not None
+    config: dict = {"feedforward": K, **({"current": True} if in_current else {})}
+    name = f"feedforward{'_current' if in_current else ''}_block{K}"
     fn = closed_form_functions(
-        dyn, {"feedforward": K}, lambda: [feedforward_block(dyn, K)], (__name__,)
-    )[f"feedforward_block{K}"]
+        dyn, config, lambda: [feedforward_block(dyn, K, in_current)], (__name__,)
+    )[name]
     U = np.zeros((padded_length(N, K), 3 * nd + na))
     U[:N] = np.hstack([q[:N], w[:N], w_dot[:N], masks])
     U[N:, : 3 * nd] = U[N - 1, : 3 * nd]  # padding: the last state, no actuator
     limits = robot.actuator_limits
     P = np.r_[limits[:, 0], limits[:, 1], float(saturation)]
+    if in_current:
+        P = np.r_[P, np.asarray(current, dtype=float)]
     _, Y = scan_blocks(fn, np.r_[np.ones(na), np.zeros(na)], U, P)
     F, unmet, tau = Y[:N, :na].copy(), Y[:N, na : na + nd].copy(), Y[:N, na + nd :].copy()
     return Feedforward(F=F, tau=tau, masks=masks, unmet=unmet, unmet_max=float(np.abs(unmet).max()))

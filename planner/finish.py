@@ -99,7 +99,7 @@ def _metrics(
         ee_ref,
         robot.actuator_limits,
         robot.actuator_names,
-        drag=dyn.drag_vector(result.q, result.w),
+        drag=dyn.drag_vector(result.q, result.w, current=ctx.environment.current_ned),
         ee_raw=ee_raw,
         joint_limits=robot.joint_limits if robot.n_joints else None,
     )

@@ -3,7 +3,8 @@
 For each sample ``k`` of a reference ``(t, q, w, w_dot)`` (e.g. from another planner):
 
 1. generalised forces by inverse dynamics, ``tau_k = M(q_k) w_dot_k + C w_k + D w_k + G``
-   [N, N m] (:meth:`models.Dynamics.inverse_dynamics`);
+   [N, N m] (:meth:`models.Dynamics.inverse_dynamics`; in the environment's ocean current
+   when it gives one: hydrodynamic terms at the velocity relative to the water);
 2. actuator forces by the fault-tolerant weighted pseudoinverse (paper eq. 29),
    ``F_k = Psi E^T (E Psi E^T)^+ tau_k`` with ``Psi = diag(mask_k * r^2)``, ``r_i`` the
    larger magnitude of actuator ``i``'s limits. This minimises ``sum (F_i / r_i)^2``:
@@ -107,9 +108,9 @@ def check_reference(
     dynamics
         A ``models.Dynamics(robot)`` to reuse (built here if None).
     environment
-        Seabed, obstacles and clearance (:class:`planner.requests.Environment` or its
-        dict); the self-collisions (links against the hull and each other) are always
-        checked.
+        Seabed, obstacles, clearance and current (:class:`planner.requests.Environment` or
+        its dict); the self-collisions (links against the hull and each other) are always
+        checked, and the inverse dynamics are those in the current.
 
     Returns
     -------
@@ -155,7 +156,12 @@ def check_reference(
         import models
 
         dynamics = models.Dynamics(robot)
-    tau = np.asarray(dynamics.inverse_dynamics(arrays["q"], arrays["w"], arrays["w_dot"]))
+    env = Environment.parse(environment, "environment")
+    tau = np.asarray(
+        dynamics.inverse_dynamics(
+            arrays["q"], arrays["w"], arrays["w_dot"], current=env.current_ned
+        )
+    )
     tau = tau.reshape(K, m)
 
     mask = robot.fault_mask(fault_list, t).reshape(K, p)  # (K, p), 1 = healthy
@@ -211,7 +217,6 @@ def check_reference(
                     feasible = False
                     break
 
-    env = Environment.parse(environment, "environment")
     clear = clearance_report(robot, t, arrays["q"], env)
     collision_free = all(r["min_clearance"] >= -CLEARANCE_TOL for r in clear)
     return {

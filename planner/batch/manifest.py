@@ -14,7 +14,8 @@ TOML sweep (cartesian product, in the order robots x tasks x methods x fault_set
     methods = ["pseudoinverse", "udmp-closed-form"]
     fault_sets = [[], [{actuator = 0, time = 6.0}]]
     # optional, applied to every expanded job:
-    # options = {...}, actuator_limits = ..., start_state = {...}, allowed_planning_time = 5.0
+    # options = {...}, actuator_limits = ..., start_state = {...}, allowed_planning_time = 5.0,
+    # environment = {current = [0.0, 0.3, 0.0], ...}
 """
 
 from __future__ import annotations
@@ -40,7 +41,13 @@ __all__ = ["BatchJob", "expand_sweep", "job_id", "jobs_from_requests", "load_man
 
 PLAN_REQUEST_SCHEMA = "uvms-planner/plan-request/1"
 _SWEEP_LISTS = ("robots", "tasks", "methods", "fault_sets")
-_SWEEP_COMMON = ("options", "actuator_limits", "start_state", "allowed_planning_time")
+_SWEEP_COMMON = (
+    "options",
+    "actuator_limits",
+    "start_state",
+    "allowed_planning_time",
+    "environment",
+)
 _FILE_SAFE = re.compile(r"[^A-Za-z0-9_.\-]")
 
 

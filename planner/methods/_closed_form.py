@@ -55,6 +55,7 @@ from planner.methods._closed_form_step import StepConfig, resolution_functions, 
 from planner.methods.base import CostEstimate, MethodResult
 from planner.methods.context import Deadline, PlanningContext
 from planner.requests.options import ClosedFormOptions
+from problems.allocation.holding import check_current_authority
 from problems.trajectory import interval_masks
 from problems.trajectory.diagnosis import check_authority
 
@@ -142,6 +143,7 @@ def resolve_closed_form(
     opts: ClosedFormOptions,
     winv_all: np.ndarray,
     deadline: Deadline | None = None,
+    current: np.ndarray | None = None,
 ) -> JointTrajectory:
     """Integrate the multi-level resolution on the grid ``t``.
 
@@ -160,6 +162,9 @@ def resolve_closed_form(
         ``W^{-1}`` of the last level (all coordinates) that takes feedback and residuals.
     deadline
         Checked before every block of steps (:class:`~models.errors.PlanningTimeout`).
+    current
+        (3,) ocean current, NED [m/s] (None: still water): the null-space drag gradient
+        acts on the drag relative to the water.
 
     Raises
     ------
@@ -168,7 +173,8 @@ def resolve_closed_form(
     """
     t0 = time.perf_counter()
     nd, nb = robot.n_dof, len(bands)
-    fns = resolution_functions(dyn, StepConfig.of(nb, opts.drag_gain, opts.damping))
+    config = StepConfig.of(nb, opts.drag_gain, opts.damping, current is not None)
+    fns = resolution_functions(dyn, config)
     tf = _fine_grid(t, opts.substeps)
     n = len(tf)
     U = np.zeros((padded_length(n, fns["block"].size2_in(1)), 7 + 3 * nb))
@@ -192,7 +198,7 @@ def resolve_closed_form(
             i = start + int(np.argmin(finite))
             raise SolverError(f"closed-form resolution diverged at t = {tf[i]:.3f} s")
 
-    P = step_parameters(q0, weights_inv, winv_all, opts)
+    P = step_parameters(q0, weights_inv, winv_all, opts, current if config.current else None)
     X, Y = scan_blocks(fns["block"], x0, U, P, check_deadline, check_finite)
     qs = np.vstack([q0, X[: n - 1, :nd]])  # q at the start of every step
     idx = np.arange(0, n, opts.substeps)
@@ -268,10 +274,21 @@ def closed_form_result(
 
     The feedforward forces are inverse dynamics plus the fault-aware allocation of
     eq. (29) (with the saturation weights of eqs. 33-35 when ``opts.saturation_weights``).
+    In a current (``ctx.environment.current``) both use the dynamics in it, after the
+    check that the healthy actuators can hold station against it at some heading (the
+    closed forms do not clip: only a current beyond the limits at every heading is
+    refused); ``stats["current"]`` reports the station-keeping load.
     """
     dyn = ctx.dynamics
     # the same authority check as the NLP: faults that leave a direction uncontrollable
-    check_authority(ctx.robot, interval_masks(ctx.robot, ctx.faults, ctx.t), ctx.t)
+    masks = interval_masks(ctx.robot, ctx.faults, ctx.t)
+    check_authority(ctx.robot, masks, ctx.t)
+    current = ctx.environment.current_ned
+    if current is not None:
+        holding = check_current_authority(
+            dyn, ctx.q0, current, masks, ctx.t, ctx.robot.actuator_limits
+        )
+        stats = {**stats, "current": holding.stats()}
     traj = resolve_closed_form(
         ctx.robot,
         dyn,
@@ -284,6 +301,7 @@ def closed_form_result(
         opts,
         winv_all,
         ctx.deadline,
+        current,
     )
     ctx.deadline.check("after the closed-form resolution")
     _check_divergence(traj)
@@ -296,6 +314,7 @@ def closed_form_result(
         traj.w_dot,
         ctx.faults,
         saturation=opts.saturation_weights,
+        current=current,
     )
     return MethodResult(
         t=traj.t,

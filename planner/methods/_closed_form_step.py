@@ -14,7 +14,8 @@ Signatures (``nd = 6+n``, ``nb`` bands; units m, rad, s)::
     step:  (x, u, p) -> (x_next, y)
       x = [q; q_dot_1; ..; q_dot_nb]                 (nd (1+nb),) state
       u = [x_ref; v_ref; a_1; ..; a_nb; h]            (7+3nb,)     one step's numbers
-      p = [q0; W_1^-1; ..; W_nb^-1; W_all^-1; gains]  see GAINS
+      p = [q0; W_1^-1; ..; W_nb^-1; W_all^-1; gains   see GAINS
+           (; v_c)]                                   the current, NED [m/s] (config.current)
       y = [q_dot; q_ddot; p_ee]                        (2nd+3,)     at the step's start
     block: (x0, U, p) -> (X, Y)   K steps (mapaccum): U (nu, K), X and Y (., K)
     node_rates: (q, q_dot, q_ddot) -> (w, w_dot)       w = B^-1 q', w' = B^-1 (q'' - B' w)
@@ -54,16 +55,23 @@ NORMAL_EQUATIONS_MIN_DAMPING = 0.01
 BLOCK_STEPS = 64
 
 
-def drag_potential_gradient(dyn: Dynamics, q: ca.SX, qd: ca.SX) -> ca.SX:
+def drag_potential_gradient(dyn: Dynamics, q: ca.SX, qd: ca.SX, v_c: ca.SX | None = None) -> ca.SX:
     """``grad (D^T D)`` w.r.t. ``q`` plus w.r.t. ``q_dot`` (eq. 41, ``W_D = I``), with
-    ``D = D(q, w)``, ``w = B(q)^-1 q_dot``; scale by ``1 / drag_scale^2`` for ``W_D``."""
+    ``D = D(q, w)``, ``w = B(q)^-1 q_dot``; scale by ``1 / drag_scale^2`` for ``W_D``. In a
+    current ``v_c`` (NED, m/s) ``D`` is the drag at the velocity relative to the water."""
     fns, nd = dyn.functions, dyn.n_dof
     qs, qds = ca.SX.sym("q", nd), ca.SX.sym("q_dot", nd)
     w = ca.solve(fns["velocity_transform"](qs), qds)
-    D = fns["drag_vector"](qs, w)
+    if v_c is None:
+        D = fns["drag_vector"](qs, w)
+        ins = [qs, qds]
+    else:
+        cs = ca.SX.sym("v_c", 3)
+        D = fns["drag_vector_in_current"](qs, w, cs)
+        ins = [qs, qds, cs]
     p = ca.dot(D, D)
-    grad = ca.Function("drag_gradient", [qs, qds], [ca.gradient(p, qs) + ca.gradient(p, qds)])
-    return grad(q, qd)
+    grad = ca.Function("drag_gradient", ins, [ca.gradient(p, qs) + ca.gradient(p, qds)])
+    return grad(q, qd) if v_c is None else grad(q, qd, v_c)
 
 
 @dataclass(frozen=True)
@@ -80,29 +88,45 @@ class StepConfig:
         Damped pseudoinverses through their normal equations (``damping >=``
         :data:`NORMAL_EQUATIONS_MIN_DAMPING`), else through the Jacobi SVD (truncated
         when ``damping = 0``).
+    current
+        The drag gradient in an ocean current, given as the last three numbers of ``p``
+        (a new current never recompiles; still water keeps the step of before). Only with
+        ``drag``: without the drag gradient the resolution is kinematic.
     """
 
     n_bands: int
     drag: bool
     normal_equations: bool
+    current: bool = False
 
     @classmethod
-    def of(cls, n_bands: int, drag_gain: float, damping: float) -> StepConfig:
-        """The configuration of a request's options."""
-        return cls(n_bands, drag_gain > 0, damping >= NORMAL_EQUATIONS_MIN_DAMPING)
+    def of(
+        cls, n_bands: int, drag_gain: float, damping: float, current: bool = False
+    ) -> StepConfig:
+        """The configuration of a request's options (``current``: planned in a current)."""
+        drag = drag_gain > 0
+        return cls(n_bands, drag, damping >= NORMAL_EQUATIONS_MIN_DAMPING, current and drag)
 
     @property
     def name(self) -> str:
-        """``closed_form_step_<bands>[_drag]_<ne|svd>`` (a C identifier)."""
-        drag = "_drag" if self.drag else ""
+        """``closed_form_step_<bands>[_drag[_current]]_<ne|svd>`` (a C identifier)."""
+        drag = ("_drag_current" if self.current else "_drag") if self.drag else ""
         return f"closed_form_step_{self.n_bands}{drag}_{'ne' if self.normal_equations else 'svd'}"
+
+    def key(self) -> dict:
+        """What enters the cache key (``current`` only when on: still-water keys unchanged)."""
+        d = asdict(self)
+        if not self.current:
+            del d["current"]
+        return d
 
 
 def _step(dyn: Dynamics, config: StepConfig) -> ca.Function:
     fns, nd, nb = dyn.functions, dyn.n_dof, config.n_bands
     x = ca.SX.sym("x", nd * (1 + nb))
     u = ca.SX.sym("u", 7 + 3 * nb)
-    p = ca.SX.sym("p", nd * (2 + nb) + len(GAINS))
+    n_gains = nd * (2 + nb) + len(GAINS)
+    p = ca.SX.sym("p", n_gains + (3 if config.current else 0))
     q = x[:nd]
     qd_b = [x[nd * (1 + b) : nd * (2 + b)] for b in range(nb)]
     x_ref, v_ref, h = u[0:3], u[3:6], u[6 + 3 * nb]
@@ -110,7 +134,8 @@ def _step(dyn: Dynamics, config: StepConfig) -> ca.Function:
     q0 = p[:nd]
     winv = [p[nd * (1 + b) : nd * (2 + b)] for b in range(nb)]
     winv_all = p[nd * (1 + nb) : nd * (2 + nb)]
-    g = dict(zip(GAINS, ca.vertsplit(p[nd * (2 + nb) :])))
+    g = dict(zip(GAINS, ca.vertsplit(p[nd * (2 + nb) : n_gains])))
+    v_c = p[n_gains:] if config.current else None
     posture = ca.DM((np.arange(nd) >= 6).astype(float))
     pinv = damped_pseudoinverse_sx if config.normal_equations else weighted_pseudoinverse_sx
 
@@ -119,7 +144,7 @@ def _step(dyn: Dynamics, config: StepConfig) -> ca.Function:
     Jdot = fns["ee_jacobian_dot"](q, qd)
     p_ee = fns["ee_position"](q)
     residual = g["kp"] * (x_ref - p_ee) + g["kd"] * (v_ref - ca.mtimes(J, qd))
-    grad = g["inv_drag_scale2"] * drag_potential_gradient(dyn, q, qd) if config.drag else None
+    grad = g["inv_drag_scale2"] * drag_potential_gradient(dyn, q, qd, v_c) if config.drag else None
     qdd_b: list[ca.SX] = [None] * nb  # type: ignore[list-item]
     for b in range(nb - 1, -1, -1):  # highest band first: its leftovers cascade down
         Jp = pinv(J, winv[b], g["damping"])
@@ -167,9 +192,14 @@ def node_rates_function(dyn: Dynamics) -> ca.Function:
 
 
 def step_parameters(
-    q0: np.ndarray, weights_inv: list[np.ndarray], winv_all: np.ndarray, opts: ClosedFormOptions
+    q0: np.ndarray,
+    weights_inv: list[np.ndarray],
+    winv_all: np.ndarray,
+    opts: ClosedFormOptions,
+    current: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The step's numeric parameters ``p``: start coordinates, weights, :data:`GAINS`."""
+    """The step's numeric parameters ``p``: start coordinates, weights, :data:`GAINS` and,
+    for a configuration with a current, the current (3,) NED [m/s]."""
     gains = {
         "kp": opts.kp,
         "kd": opts.kd,
@@ -180,7 +210,8 @@ def step_parameters(
         "inv_drag_scale2": 1.0 / opts.drag_scale**2,
         "route": float(opts.route_residual),
     }
-    return np.concatenate([q0, *weights_inv, winv_all, [gains[k] for k in GAINS]])
+    tail = [] if current is None else [np.asarray(current, dtype=float)]
+    return np.concatenate([q0, *weights_inv, winv_all, [gains[k] for k in GAINS], *tail])
 
 
 def resolution_functions(dyn: Dynamics, config: StepConfig) -> dict[str, ca.Function]:
@@ -189,7 +220,7 @@ def resolution_functions(dyn: Dynamics, config: StepConfig) -> dict[str, ca.Func
     block = BLOCK_STEPS
     fns = closed_form_functions(
         dyn,
-        {"resolution": asdict(config), "block": block},
+        {"resolution": config.key(), "block": block},
         lambda: [resolution_block(dyn, config, block), node_rates_function(dyn)],
         (__name__,),
     )

@@ -75,6 +75,7 @@ class UDMPNLP(PlanningMethod):
                 rate_limits=rate_limits,
                 environment=ctx.environment.as_dict(),
                 ee_tolerance=None if catch_up is None else catch_up.tolerance,
+                current=ctx.environment.current_ned,
             )
         except InfeasibleProblemError as exc:
             if hint is not None and hint[0] > 1e-3:
@@ -222,12 +223,13 @@ def _slots(n: int) -> int:
 
 
 def _build_options(build: NLPOptions | None, environment: Environment) -> NLPOptions:
-    """The request's build options with the seabed rows and obstacle slots its
-    environment needs (unless the request set them itself)."""
+    """The request's build options with the seabed rows, obstacle slots and current
+    parameter its environment needs (unless the request set them itself)."""
     build = build or NLPOptions()
     given = build.model_fields_set
     counts = environment.counts()
     changes = {
+        "current": environment.current_ned is not None,
         "seabed_rows": environment.seabed is not None,
         "sphere_slots": _slots(counts["sphere"]),
         "capsule_slots": _slots(counts["capsule"]),

@@ -1,8 +1,8 @@
-"""The environment of a request: a seabed, obstacles and the clearance to keep.
+"""The environment of a request: a seabed, obstacles, the clearance to keep, a current.
 
 ``{"seabed": {"depth": 8.0}, "obstacles": [{"sphere": {"center": [3, 0, 5], "radius":
-0.3}}], "clearance": 0.1}``; all positions NED [m] (x north, y east, z down), the same
-frame as the task and the start state.
+0.3}}], "clearance": 0.1, "current": [0.0, 0.3, 0.0]}``; all positions NED [m] (x north,
+y east, z down), the same frame as the task and the start state.
 
 * ``seabed``: ``{"depth": d}`` (the horizontal plane ``z = d``; bodies stay above it,
   ``z <= d``) or ``{"point": [x, y, z], "normal": [nx, ny, nz]}`` (``normal`` points into
@@ -13,6 +13,12 @@ frame as the task and the start state.
   [rad] about NED z).
 * ``clearance`` [m]: what the hull and every link keep from the seabed, the obstacles,
   the hull (links) and each other (non-adjacent links); default 0.05 m.
+* ``current`` [m/s]: the water's velocity, NED (``[0, 0.3, 0]``: 0.3 m/s towards east),
+  constant over the plan and uniform (irrotational), each component and the speed at
+  most 5 m/s; default none (still water). Every method plans in it (hydrodynamic forces
+  at the velocity relative to the water, :mod:`models.currents`), and a current the
+  healthy thrusters cannot hold the robot against is refused before planning. A current
+  of ``[0, 0, 0]`` is still water: the plan is the same, bit for bit.
 
 The vehicle's hull and every link are checked (:mod:`models.geometry`); ``udmp-nlp``
 keeps them clear as constraints, the closed forms report what they hit.
@@ -25,6 +31,7 @@ from typing import Annotated, Any, ClassVar
 import numpy as np
 from pydantic import Field, model_validator
 
+from models.currents import MAX_CURRENT_SPEED
 from models.declared import HERE, Declared, Float, custom_error
 from models.geometry import DEFAULT_CLEARANCE
 
@@ -46,6 +53,8 @@ MAX_OBSTACLES = {"sphere": 8, "capsule": 4, "box": 4}
 Coordinate = Annotated[Float, Field(ge=-1e5, le=1e5)]
 Position = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
 Size = Annotated[Float, Field(gt=0.0, le=1e3)]
+#: A component of the current [m/s].
+CurrentComponent = Annotated[Float, Field(ge=-MAX_CURRENT_SPEED, le=MAX_CURRENT_SPEED)]
 
 
 class Seabed(Declared):
@@ -108,7 +117,7 @@ class Obstacle(Declared):
 
 
 class Environment(Declared):
-    """Seabed, obstacles and clearance of a request (NED, metres)."""
+    """Seabed, obstacles, clearance (NED, metres) and current (NED, m/s) of a request."""
 
     where: ClassVar[str] = "environment"
 
@@ -117,6 +126,36 @@ class Environment(Declared):
         default_factory=list
     )
     clearance: Annotated[Float, Field(ge=0.0, le=10.0, description="[m]")] = DEFAULT_CLEARANCE
+    current: Annotated[
+        list[CurrentComponent],
+        Field(
+            min_length=3,
+            max_length=3,
+            description=(
+                f"ocean current, NED [m/s] (constant, uniform); speed at most "
+                f"{MAX_CURRENT_SPEED:g} m/s"
+            ),
+        ),
+    ] = None
+
+    @model_validator(mode="after")
+    def _speed(self) -> Environment:
+        if self.current is not None:
+            speed = float(np.linalg.norm(self.current))
+            if speed > MAX_CURRENT_SPEED:
+                raise custom_error(
+                    f"{HERE}.current has a speed of {speed:.4g} m/s; at most "
+                    f"{MAX_CURRENT_SPEED:g} m/s",
+                    ".current",
+                )
+        return self
+
+    @property
+    def current_ned(self) -> np.ndarray | None:
+        """The current (3,) NED [m/s], or None in still water (none given, or zero)."""
+        if self.current is None or not any(self.current):
+            return None
+        return np.asarray(self.current, dtype=float)
 
     @model_validator(mode="after")
     def _counts(self) -> Environment:

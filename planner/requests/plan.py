@@ -265,7 +265,9 @@ class PlanRequest(DeclaredRoot):
     actuator_limits: ActuatorLimits | None = None
     options: Params | None = Field(None, description="The method's options.")
     allowed_planning_time: Budget | None = None
-    environment: Environment = Field(None, description="Seabed, obstacles and clearance.")
+    environment: Environment = Field(
+        None, description="Seabed, obstacles, clearance and ocean current."
+    )
 
     @field_validator("method", mode="plain")
     @classmethod

@@ -12,7 +12,7 @@
   an equality;
 * parameters: ``h``, the objective coefficients of :class:`NLPWeights` (normalised as
   documented in :mod:`problems.trajectory.transcription`), the force and row scalings of
-  the request's limits, and the environment vector.
+  the request's limits, the environment vector and (builds with a current) the current.
 """
 
 from __future__ import annotations
@@ -152,4 +152,6 @@ def _parameters(
     P[sl["F_scale"]] = F_scale
     P[sl["inv_tau"]] = 1.0 / tau_scale
     P[sl["env"]] = req.env
+    if core.layout.current:
+        P[sl["current"]] = req.current
     return P

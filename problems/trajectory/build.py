@@ -102,6 +102,7 @@ def build_nlp(
             options.rate_constraints,
             n_clear=collision.n_rows if collision is not None else 0,
             n_env=collision.layout.size if collision is not None else 0,
+            current=options.current,
         )
         found = cache.entry(fkey)
         hit = "disk"

@@ -40,9 +40,9 @@ def _velocities(dyn: Dynamics, q: np.ndarray, h: float, w0: np.ndarray) -> np.nd
     return w
 
 
-def _forces(dyn: Dynamics, q, w, a, node_masks, F_lo, F_hi) -> np.ndarray:
+def _forces(dyn: Dynamics, q, w, a, node_masks, F_lo, F_hi, current=None) -> np.ndarray:
     E = np.asarray(dyn.robot.allocation_matrix)
-    tau = dyn.inverse_dynamics(q, w, a)  # (N+1, n)
+    tau = dyn.inverse_dynamics(q, w, a, current=current)  # (N+1, n)
     F = np.zeros((q.shape[0], E.shape[1]))
     for k in range(q.shape[0]):
         on = node_masks[k] > 0.5
@@ -61,10 +61,12 @@ def ik_guess(
     F_lo: np.ndarray,
     F_hi: np.ndarray,
     roll_pitch_limit: float,
+    current: np.ndarray | None = None,
 ) -> NodeGuess:
     """Kinematic initial guess along ``ee_ref`` (N+1, 3) from ``q0`` (see module doc).
 
-    ``F_lo, F_hi`` are (N+1, p) node bounds (already masked).
+    ``F_lo, F_hi`` are (N+1, p) node bounds (already masked); the forces are those of the
+    dynamics in ``current`` (3,) NED [m/s] when given.
     """
     robot = dyn.robot
     n = robot.n_dof
@@ -88,7 +90,7 @@ def ik_guess(
         q[k] = qk
     w = _velocities(dyn, q, h, w0)
     a = np.gradient(w, h, axis=0)
-    return NodeGuess(q, w, a, _forces(dyn, q, w, a, node_masks, F_lo, F_hi))
+    return NodeGuess(q, w, a, _forces(dyn, q, w, a, node_masks, F_lo, F_hi, current))
 
 
 def _interp(t_src: np.ndarray, x: np.ndarray, t_dst: np.ndarray) -> np.ndarray:

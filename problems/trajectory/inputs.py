@@ -60,7 +60,7 @@ class Request:
     (n,); ``masks`` (N, p) 0/1; ``limits`` (p, 2) [N, N m]; ``rates`` (p,) [N/s]
     (``inf``: none); ``env`` the environment vector (:class:`models.geometry.EnvironmentLayout`,
     empty without collision rows); ``ee_tolerance`` (N+1,) [m] the end-effector ball radius
-    per node.
+    per node; ``current`` (3,) the ocean current, NED [m/s] (zeros: still water).
     """
 
     t: np.ndarray
@@ -73,6 +73,7 @@ class Request:
     rates: np.ndarray
     env: np.ndarray
     ee_tolerance: np.ndarray
+    current: np.ndarray
 
 
 def check_request(
@@ -89,13 +90,16 @@ def check_request(
     default_limits: np.ndarray,
     environment: Any = None,
     ee_tolerance: Any = None,
+    current: Any = None,
 ) -> Request:
     """Check a solve's inputs against the built NLP and the settings (see the module doc).
 
     ``default_limits`` (p, 2) are the caller's robot's actuator limits (used when
     ``limits`` is None: the built NLP is shared by every set of limits); ``environment``
     is an environment dict (:class:`planner.requests.Environment`'s form) or None;
-    ``ee_tolerance`` a radius per node (N+1,) [m] or None for ``settings.ee_tolerance``.
+    ``ee_tolerance`` a radius per node (N+1,) [m] or None for ``settings.ee_tolerance``;
+    ``current`` the ocean current (3,) NED [m/s] or None (still water; a non-zero current
+    needs a build with the ``current`` option).
     """
     lay, robot = core.layout, core.robot
     N, n, p = lay.N, robot.n_dof, robot.n_actuators
@@ -125,7 +129,13 @@ def check_request(
             raise InvalidRequestError("ee_tolerance: must be > 0 m", field="ee_tolerance")
     _check_start(core, q0, ee_ref, float(tol[0]), settings)
     env = _environment(core, environment)
-    return Request(t, h, ee_ref, q0, w0, masks, lim, rates, env, tol)
+    v_c = np.zeros(3) if current is None else as_array(current, (3,), "current")
+    if np.any(v_c) and not lay.current:
+        raise InvalidRequestError(
+            "current: this NLP was built without a current (build option current)",
+            field="current",
+        )
+    return Request(t, h, ee_ref, q0, w0, masks, lim, rates, env, tol, v_c)
 
 
 def _environment(core: BuiltNLP, environment: Any) -> np.ndarray:

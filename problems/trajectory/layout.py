@@ -18,9 +18,10 @@ Constraint vector, stage by stage (``R = n_node_rows + n_interval_rows`` rows pe
                   interpolation q_m (n), interpolation w_m (n)), (thrust rate (p))]
 
 Parameter vector ``P = [h, c_acc (n), c_jerk (6), c_drag (n), c_effort (p), c_smooth (p),
-c_vel (n), F_scale (p), inv_tau (n), env (n_env)]``: the force and row scalings are
-numbers of the request (the actuator limits), so a new limit never rebuilds, and ``env``
-is the environment vector of :class:`models.geometry.EnvironmentLayout`.
+c_vel (n), F_scale (p), inv_tau (n), env (n_env), v_c (3, builds with a current)]``: the
+force and row scalings are numbers of the request (the actuator limits), so a new limit
+never rebuilds, ``env`` is the environment vector of
+:class:`models.geometry.EnvironmentLayout` and ``v_c`` the ocean current (NED, m/s).
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ class NLPLayout:
     rate_rows : True if the thrust-rate rows exist.
     n_clear : clearance rows per node (0 without collision checks).
     n_env : size of the environment vector in ``P``.
+    current : True if ``P`` ends with the current ``v_c`` (3).
     """
 
     n_dof: int
@@ -53,6 +55,7 @@ class NLPLayout:
     rate_rows: bool
     n_clear: int = 0
     n_env: int = 0
+    current: bool = False
 
     # -- sizes --------------------------------------------------------------------------
     @property
@@ -94,13 +97,13 @@ class NLPLayout:
 
     @property
     def n_p(self) -> int:
-        return 1 + 4 * self.n_dof + 6 + 3 * self.n_act + self.n_env
+        return 1 + 4 * self.n_dof + 6 + 3 * self.n_act + self.n_env + (3 if self.current else 0)
 
     # -- parameter slices ----------------------------------------------------------------
     @property
     def p_slices(self) -> dict[str, slice]:
         n, p = self.n_dof, self.n_act
-        o = np.cumsum([0, 1, n, 6, n, p, p, n, p, n, self.n_env])
+        o = np.cumsum([0, 1, n, 6, n, p, p, n, p, n, self.n_env, 3 if self.current else 0])
         names = (
             "h",
             "c_acc",
@@ -112,6 +115,7 @@ class NLPLayout:
             "F_scale",
             "inv_tau",
             "env",
+            "current",
         )
         return {k: slice(int(o[i]), int(o[i + 1])) for i, k in enumerate(names)}
 

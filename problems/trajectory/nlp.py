@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -20,6 +21,7 @@ import numpy as np
 from models.dynamics import Dynamics
 from models.errors import InvalidRequestError, PlanningTimeout
 from models.robot import Robot
+from problems.allocation.holding import check_current_authority
 from problems.trajectory.bounds import make_bounds
 from problems.trajectory.build import build_nlp
 from problems.trajectory.built import BuiltNLP
@@ -156,6 +158,7 @@ class TrajectoryNLP:
         F_prev: np.ndarray | None = None,
         environment: Mapping[str, Any] | None = None,
         ee_tolerance: np.ndarray | None = None,
+        current: np.ndarray | None = None,
     ) -> NLPResult:
         """Plan one trajectory.
 
@@ -200,13 +203,20 @@ class TrajectoryNLP:
         ee_tolerance
             (N+1,) end-effector ball radius per node [m] (default
             ``settings.ee_tolerance`` everywhere), e.g. relaxed over a catch-up window.
+        current
+            (3,) ocean current, NED [m/s], constant over the plan (default still water); a
+            non-zero one needs a build with ``options.current`` (it is a parameter: a new
+            current never rebuilds). The robot must be able to hold station against it at
+            ``q0`` within the thrust reserve, at a heading inside the band, with every
+            fault set (:func:`problems.allocation.holding.check_current_authority`).
 
         Raises
         ------
         InvalidRequestError
             Malformed inputs (shapes, non-uniform ``t``, start state outside its bounds).
         InfeasibleProblemError
-            The faults leave a direction without authority, or the solver ends at an
+            The faults leave a direction without authority, the current is beyond what the
+            healthy actuators can hold, or the solver ends at an
             infeasible point (the message names the worst constraints, the actuators at
             their bounds and the times).
         PlanningTimeout
@@ -232,8 +242,21 @@ class TrajectoryNLP:
             default_limits=np.asarray(self._robot.actuator_limits, dtype=float),
             environment=environment,
             ee_tolerance=ee_tolerance,
+            current=current,
         )
         check_authority(core.robot, req.masks, req.t)
+        holding = None
+        if np.any(req.current):
+            holding = check_current_authority(
+                core.dyn,
+                req.q0,
+                req.current,
+                req.masks,
+                req.t,
+                req.limits,
+                st.thrust_reserve,
+                st.heading_band,
+            )
         bounds = make_bounds(core, req, st, F_prev, self._robot.file_actuator_limits)
         start = initial_point(core, warm_start, req, bounds, st)
         remaining = st.max_wall_time - (time.perf_counter() - t_start)
@@ -247,6 +270,8 @@ class TrajectoryNLP:
         duals = (start.lam_x, start.lam_g) if warm else None
         run = run_ipopt(core, options, start.z, bounds, st, duals)
         res = make_result(core, self.build_time, run, req, bounds, start.kind, t_start)
+        if holding is not None:
+            res = replace(res, holding=holding.stats())
         return outcome(res, st)
 
     def _ipopt_options(self, st: NLPSettings, warm: bool, remaining: float) -> dict:

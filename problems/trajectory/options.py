@@ -133,6 +133,12 @@ class NLPOptions(DeclaredRoot):
     sphere_slots, capsule_slots, boxes_slots
         How many obstacles of each kind a request may hold (rows exist for every slot; a
         planner picks the smallest build that fits a request).
+    current
+        Build with an ocean current as a parameter (three numbers of ``P``, given per
+        solve: a new current never rebuilds): the hydrodynamic terms of the dynamics rows
+        and of the drag objective act on the velocity relative to the water
+        (:mod:`models.currents`). Off, the build is the still-water one (a planner sets it
+        when a request gives a non-zero current).
     """
 
     where: ClassVar[str] = "options"
@@ -152,6 +158,7 @@ class NLPOptions(DeclaredRoot):
     sphere_slots: Annotated[Int, Field(ge=0, le=8)] = 0
     capsule_slots: Annotated[Int, Field(ge=0, le=4)] = 0
     box_slots: Annotated[Int, Field(ge=0, le=4)] = 0
+    current: bool = False
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any] | NLPOptions | None) -> NLPOptions:

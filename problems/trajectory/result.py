@@ -51,6 +51,9 @@ class NLPResult:
     z, lam_x, lam_g : primal and dual vectors (for a warm start of the same NLP).
     warm_start : ``"primal-dual"``, ``"primal"`` or ``"none"`` (kinematic guess).
     diagnosis : worst violations at the returned point (empty when feasible).
+    holding : in a current, the station-keeping load
+        (:meth:`problems.allocation.holding.HoldingLoad.stats`: the current, its speed and
+        bearing, ``hold_share``), else None.
     """
 
     status: str
@@ -82,6 +85,7 @@ class NLPResult:
     eval_time: float = 0.0
     clearance: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
     clearance_names: tuple[str, ...] = ()
+    holding: dict | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -124,6 +128,7 @@ class NLPResult:
             "warm_start": self.warm_start,
             "max_ee_error": float(np.max(np.linalg.norm(self.ee_error, axis=1))),
             "min_clearance": float(np.min(self.clearance)) if self.clearance.size else None,
+            **({"current": dict(self.holding)} if self.holding is not None else {}),
         }
 
 

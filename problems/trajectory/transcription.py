@@ -13,9 +13,12 @@ imposed where they hold exactly, at the collocation points, in *inverse-dynamics
 
 (``tau_s`` = generalised force capacity per coordinate, so the rows are O(1); ``tau_s`` and
 the force scale ``F_s`` come in the parameter vector, computed from the request's actuator
-limits, so new limits never rebuild). No forward dynamics (a 9x9 solve) appears anywhere:
-the accelerations are *lifted* to decision variables, which keeps every derivative small
-(the lesson of the prototype).
+limits, so new limits never rebuild). In a build with a current (``layout.current``) the
+rows use the dynamics in the current ``v_c`` of the parameter vector (hydrodynamic terms
+at the velocity relative to the water, :mod:`models.currents`), and so does the drag
+term of the objective: a motion that drifts with the water costs no drag. No forward
+dynamics (a 9x9 solve) appears anywhere: the accelerations are *lifted* to decision
+variables, which keeps every derivative small (the lesson of the prototype).
 
 Node rows besides the dynamics: the end-effector offset ``e_k = p_ee(q_k) - r_k`` from the
 reference ``r_k`` (node variables fixed by their bounds) along 13 directions
@@ -182,12 +185,22 @@ def transcribe(
     c_eff, c_sm, c_vel = P[ps["c_effort"]], P[ps["c_smooth"]], P[ps["c_vel"]]
     F_scale, inv_tau, env = P[ps["F_scale"]], P[ps["inv_tau"]], P[ps["env"]]
 
+    v_c = P[ps["current"]] if layout.current else None
+
+    def inverse_dynamics(q, w, a):
+        if v_c is None:
+            return fn["inverse_dynamics"](q, w, a)
+        return fn["inverse_dynamics_in_current"](q, w, a, v_c)
+
+    def drag(q, w):
+        return fn["drag_vector"](q, w) if v_c is None else fn["drag_vector_in_current"](q, w, v_c)
+
     def residual(q, w, a, f):
-        return (fn["inverse_dynamics"](q, w, a) - ca.mtimes(E, F_scale * f)) * inv_tau
+        return (inverse_dynamics(q, w, a) - ca.mtimes(E, F_scale * f)) * inv_tau
 
     def point_terms(q, w, a, f, weight):
         """The acceleration, drag and effort terms at one collocation point."""
-        D = fn["drag_vector"](q, w) * inv_tau
+        D = drag(q, w) * inv_tau
         wh = weight * h
         return ca.vertcat(
             wh * ca.dot(c_acc, a * a),

@@ -66,6 +66,7 @@ def initial_point(
             bounds.F_lo,
             bounds.F_hi,
             st.roll_pitch_limit,
+            req.current if np.any(req.current) else None,
         )
         kind = "none"
     else:
