@@ -59,7 +59,7 @@ class Controller(Protocol):
         ...
 
 
-def build_computed_torque(dyn: Dynamics) -> ca.Function:
+def build_computed_torque(dyn: Dynamics, current: bool = False) -> ca.Function:
     """Computed torque in quasi-velocity space on the nominal model.
 
     ``computed_torque(q, w, q_d, w_d, w_dot_d, k_p, k_d, k_i, z) -> (tau, e_w)``::
@@ -68,12 +68,15 @@ def build_computed_torque(dyn: Dynamics) -> ca.Function:
         e_w  = B(q)^-1 e_q        (configuration error in w coordinates)
         tau  = M(q) (w_dot_d + k_d (w_d - w) + k_p e_w + k_i z) + bias(q, w)
 
-    with ``z`` the integral of ``e_w`` [m s, rad s] kept by the caller.
+    with ``z`` the integral of ``e_w`` [m s, rad s] kept by the caller. With ``current``,
+    ``computed_torque_in_current`` takes the current the controller knows, ``v_c`` (3,)
+    NED [m/s], as its last input and uses the bias in it.
     """
     nd = dyn.n_dof
     f = dyn.functions
     q, w, qd, wd, ad = (ca.SX.sym(n, nd) for n in ("q", "w", "q_d", "w_d", "w_dot_d"))
     kp, kd, ki, z = (ca.SX.sym(n, nd) for n in ("k_p", "k_d", "k_i", "z"))
+    v_c = ca.SX.sym("v_c", 3)
     e = qd - q
     ang = e[3:6]
     e = ca.vertcat(e[:3], ca.atan2(ca.sin(ang), ca.cos(ang)), e[6:])
@@ -82,12 +85,14 @@ def build_computed_torque(dyn: Dynamics) -> ca.Function:
     J2 = B[3:6, 3:6]
     e_w = ca.vertcat(ca.mtimes(J1.T, e[:3]), ca.solve(J2, e[3:6]), e[6:])
     a = ad + kd * (wd - w) + kp * e_w + ki * z
-    tau = ca.mtimes(f["mass_matrix"](q), a) + f["bias"](q, w)
+    bias = f["bias_in_current"](q, w, v_c) if current else f["bias"](q, w)
+    tau = ca.mtimes(f["mass_matrix"](q), a) + bias
+    extra = [v_c] if current else []
     return ca.Function(
-        "computed_torque",
-        [q, w, qd, wd, ad, kp, kd, ki, z],
+        "computed_torque_in_current" if current else "computed_torque",
+        [q, w, qd, wd, ad, kp, kd, ki, z, *extra],
         [tau, e_w],
-        ["q", "w", "q_d", "w_d", "w_dot_d", "k_p", "k_d", "k_i", "z"],
+        ["q", "w", "q_d", "w_d", "w_dot_d", "k_p", "k_d", "k_i", "z", *(["v_c"] * current)],
         ["tau", "e_w"],
     )
 
@@ -108,6 +113,9 @@ class ComputedTorque:
         The references at the control instants.
     control_dt
         Control period [s].
+    current
+        The current the controller knows, (3,) NED [m/s], for a ``function`` built with
+        ``current`` (None: still water).
     """
 
     def __init__(
@@ -117,8 +125,10 @@ class ComputedTorque:
         gains: Mapping[str, np.ndarray],
         refs: References,
         control_dt: float,
+        current: np.ndarray | None = None,
     ) -> None:
         self._function = function
+        self._extra = () if current is None else (np.asarray(current, dtype=float),)
         self._allocation = allocation
         self._kp, self._kd, self._ki = gains["k_p"], gains["k_d"], gains["k_i"]
         self._integrate = bool(np.any(self._ki))
@@ -133,7 +143,16 @@ class ComputedTorque:
         r = self._refs
         nd = r.q.shape[1]
         tau, e_w = self._function(
-            y[:nd], y[nd:], r.q[k], r.w[k], r.w_dot[k], self._kp, self._kd, self._ki, self._z
+            y[:nd],
+            y[nd:],
+            r.q[k],
+            r.w[k],
+            r.w_dot[k],
+            self._kp,
+            self._kd,
+            self._ki,
+            self._z,
+            *self._extra,
         )
         tau = np.asarray(tau).ravel()
         if self._integrate:

@@ -23,6 +23,10 @@ robot (``model_error``), the thruster model between commanded and delivered thru
 limits, and the fault schedule: a failed actuator delivers exactly 0 from the first plant
 step that starts at or after its fault time, whatever is commanded.
 
+Ocean currents (:mod:`planner.simulation.currents`): a plan made in a current is flown in
+it, and ``current``, ``current_error``, ``current_disturbance`` make the true water differ;
+the controller knows the planned current only. Still-water runs are those of before.
+
 Electrical power: thrusters from the thruster model (``P = V_m i_m`` for Healey; the
 calibrated ``k |F|^{3/2}`` for the others); joint motors ``P = |tau qdot| / 0.8`` (a drive
 efficiency of 0.8, no copper loss model). The electrical energy counts positive power only
@@ -32,6 +36,7 @@ on the control grid.
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Mapping
 from typing import Any, NamedTuple
@@ -44,11 +49,13 @@ from models.errors import InvalidRequestError, UnknownNameError
 from models.robot import Robot
 from planner.plan_result import Plan
 from planner.simulation.control import ComputedTorque, Controller, build_computed_torque
+from planner.simulation.currents import CurrentFunctions, TrueCurrent, current_functions
 from planner.simulation.gains import resolve_gains
 from planner.simulation.noise import SensorNoise
 from planner.simulation.plant import (
     JOINT_MOTOR_EFFICIENCY,
     THRUSTER_MODELS,
+    Plant,
     build_plant,
     perturbed_robot,
 )
@@ -174,7 +181,16 @@ class ClosedLoop:
             robot.allocation_matrix, robot.actuator_limits, backend=allocation_backend
         )
         self.allocation_backend = allocation_backend
+        self._in_current: CurrentFunctions | None = None  # built on the first run in a current
+        self._lock = threading.Lock()
         self.build_time = time.perf_counter() - t0
+
+    def _current_parts(self) -> CurrentFunctions:
+        """The plant and controller Functions in a current (built once, on first use)."""
+        with self._lock:
+            if self._in_current is None:
+                self._in_current = current_functions(self)
+        return self._in_current
 
     @property
     def functions(self) -> dict:
@@ -195,6 +211,9 @@ class ClosedLoop:
         gains: Mapping | None = None,
         duration: float | None = None,
         initial_state: Mapping[str, Any] | None = None,
+        current: Any = None,
+        current_error: Any = None,
+        current_disturbance: Any = None,
     ) -> Rollout:
         """Simulate ``plan`` in closed loop; see :func:`simulate` for the arguments."""
         robot = self.robot
@@ -223,16 +242,27 @@ class ClosedLoop:
         plant_masks = robot.fault_mask(faults, sub_t.ravel()).reshape(K, self.n_sub, p)
         ctrl_masks = robot.fault_mask(faults, t[:-1]).reshape(K, p)
         meas_noise = sensor.draw(self.seed, K)
+        water = TrueCurrent.of_run(
+            plan.environment.get("current"),
+            current,
+            current_error,
+            current_disturbance,
+            self.seed,
+        )
+        parts = self._current_parts() if water is not None else None
+        currents = water.series(t[:-1]) if water is not None else None  # (K, 3)
+        plant = self._plant if parts is None else parts.plant
 
         t_wall = time.perf_counter()
-        controller = self._controller(plan, refs, g)
-        flight = self._fly(controller, x0, meas_noise, ctrl_masks, plant_masks)
+        controller = self._controller(plan, refs, g, parts, water)
+        flight = self._fly(controller, x0, meas_noise, ctrl_masks, plant_masks, plant, currents)
         wall = time.perf_counter() - t_wall
 
         X, F_cmd = flight.X, flight.F_cmd
-        outs = self._plant.outputs.map(K)
+        outs = plant.outputs.map(K)
+        extra = () if currents is None else (currents.T,)
         F_del, i_m, V_m, P, drag, _, w_dot = (
-            np.asarray(o).T for o in outs(X[:-1].T, F_cmd.T, plant_masks[:, 0, :].T)
+            np.asarray(o).T for o in outs(X[:-1].T, F_cmd.T, plant_masks[:, 0, :].T, *extra)
         )
         ee = np.asarray(self.plant_dyn.functions["ee_position"].map(K + 1)(X[:, :nd].T)).T
         settings = {
@@ -247,6 +277,7 @@ class ClosedLoop:
             "gains": {k: v.tolist() for k, v in g.items()},
             "dynamics_options": dict(self.dynamics_options),
             "joint_motor_efficiency": JOINT_MOTOR_EFFICIENCY,
+            **({"current": water.settings} if water is not None else {}),
         }
         fields = {
             "t": _ro(t),
@@ -271,6 +302,7 @@ class ClosedLoop:
             "faults": tuple(faults),
             "actuator_names": tuple(robot.actuator_names),
             "actuator_limits": _ro(np.array(robot.actuator_limits)),
+            "current": None if currents is None else _ro(currents),
         }
         metrics = {
             **metrics_of(fields, plant_masks[:, 0, :]),
@@ -296,13 +328,24 @@ class ClosedLoop:
         return np.concatenate([q0, w0, s0])
 
     def _controller(
-        self, plan: Plan, refs: References, gains: Mapping[str, np.ndarray]
+        self,
+        plan: Plan,
+        refs: References,
+        gains: Mapping[str, np.ndarray],
+        parts: CurrentFunctions | None = None,
+        water: TrueCurrent | None = None,
     ) -> Controller:
-        """A fresh controller of this loop's kind for one run."""
+        """A fresh controller of this loop's kind for one run (in a current: knowing the
+        planned one, ``water.planned``)."""
+        known = None if water is None else water.planned
         if self.controller_name == "saturation":
             jerk_refs = JerkReferences.from_plan(self.nominal, plan, refs)
-            return SaturationLaw(self._sat_terms, self.robot, gains, jerk_refs, self.control_dt)
-        return ComputedTorque(self._computed_torque, self._qp, gains, refs, self.control_dt)
+            terms = self._sat_terms if parts is None else parts.saturation_terms
+            return SaturationLaw(
+                terms, self.robot, gains, jerk_refs, self.control_dt, current=known
+            )
+        ct = self._computed_torque if parts is None else parts.computed_torque
+        return ComputedTorque(ct, self._qp, gains, refs, self.control_dt, current=known)
 
     def _fly(
         self,
@@ -311,13 +354,16 @@ class ClosedLoop:
         meas_noise: np.ndarray,
         ctrl_masks: np.ndarray,
         plant_masks: np.ndarray,
+        plant: Plant | None = None,
+        currents: np.ndarray | None = None,
     ) -> _Flight:
         """Run the loop from ``x0`` for ``K = len(meas_noise)`` control periods.
 
         ``meas_noise`` (K, 2 (6+n)) is added to the true ``[q, w]``; ``ctrl_masks`` (K, p)
         is the health mask the controller knows, ``plant_masks`` (K, n_sub, p) the one
-        the plant enforces per RK4 step. A non-finite plant state stops the loop: the
-        rest of the record is NaN (``diverged`` in the metrics).
+        the plant enforces per RK4 step; ``currents`` (K, 3) the true current per period
+        for a ``plant`` in a current. A non-finite plant state stops the loop: the rest of
+        the record is NaN (``diverged`` in the metrics).
         """
         nd, p = self.robot.n_dof, self.robot.n_actuators
         K = meas_noise.shape[0]
@@ -327,14 +373,15 @@ class ClosedLoop:
         tau = np.empty((K, nd))
         unmet = np.full(K, np.nan)
         statuses: dict[str, int] = {}
-        period = self._plant.period
+        period = (self._plant if plant is None else plant).period
         x = x0
         for k in range(K):
             y = x[: 2 * nd] + meas_noise[k]
             cmd = controller.command(k, y, ctrl_masks[k])
             statuses[cmd.status] = statuses.get(cmd.status, 0) + 1
             unmet[k] = cmd.unmet
-            x = np.asarray(period(x, cmd.F, plant_masks[k].T)).ravel()
+            extra = () if currents is None else (currents[k],)
+            x = np.asarray(period(x, cmd.F, plant_masks[k].T, *extra)).ravel()
             F_cmd[k], tau[k] = cmd.F, cmd.tau
             if not np.all(np.isfinite(x)):
                 X[k + 1 :] = np.nan
@@ -362,6 +409,9 @@ def simulate(
     duration: float | None = None,
     dynamics_options: Mapping[str, bool] | None = None,
     initial_state: Mapping[str, Any] | None = None,
+    current: Any = None,
+    current_error: Any = None,
+    current_disturbance: Any = None,
 ) -> Rollout:
     """Simulate ``plan`` on ``robot`` in closed loop.
 
@@ -404,6 +454,12 @@ def simulate(
         ``added_mass``, ``drag``, ``restoring`` switches for plant and controller.
     initial_state
         ``{"q": ..., "w": ...}`` of the plant; default the plan's start.
+    current, current_error, current_disturbance
+        The true ocean current (:class:`~planner.simulation.currents.TrueCurrent`): its
+        mean, (3,) NED [m/s] or a :class:`models.currents.CurrentProfile`, default the
+        plan's (``plan.environment["current"]``); ``{"speed" [m/s], "direction_deg"}``
+        bounds of a seeded error of it; ``{"std" [m/s], "time_constant" [s]}`` a
+        Gauss-Markov disturbance (default 0.05 m/s, 60 s).
 
     Returns
     -------
@@ -434,4 +490,7 @@ def simulate(
         gains=gains,
         duration=duration,
         initial_state=initial_state,
+        current=current,
+        current_error=current_error,
+        current_disturbance=current_disturbance,
     )

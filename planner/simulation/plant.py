@@ -19,6 +19,11 @@ Continuous right-hand side::
 ``u_a = d_i . (nu_1 + nu_2 x r_i) = (E_t^T nu)_i`` is the thruster's velocity along its own
 thrust direction (the inflow convention of :mod:`models.thrusters.healey`).
 One plant period is ``n_sub`` RK4 steps unrolled in one Function (``plant_period``).
+
+In an ocean current (``build_plant(..., current=True)``: the Functions ``plant_*_in_current``
+take the current ``v_c`` (3,) NED [m/s] as their last input, held over the period) the
+dynamics are those in the current (:mod:`models.currents`) and the thrusters' inflow is
+the velocity relative to the water, ``u_a = E_t^T nu_r``.
 """
 
 from __future__ import annotations
@@ -126,8 +131,9 @@ class Plant:
 
     @property
     def functions(self) -> dict[str, ca.Function]:
-        """``plant_rhs``, ``plant_period``, ``plant_outputs`` by their Function names."""
-        return {"plant_rhs": self.rhs, "plant_period": self.period, "plant_outputs": self.outputs}
+        """``plant_rhs``, ``plant_period``, ``plant_outputs`` by their Function names (with
+        ``_in_current`` for a plant in a current)."""
+        return {f.name(): f for f in (self.rhs, self.period, self.outputs)}
 
 
 def build_plant(
@@ -136,9 +142,11 @@ def build_plant(
     thrusters: str,
     dt: float,
     n_sub: int,
+    current: bool = False,
 ) -> Plant:
     """Build the plant of ``robot`` (its model ``dyn``) with the ``thrusters`` model, one
-    period being ``n_sub`` RK4 steps of ``dt`` [s]."""
+    period being ``n_sub`` RK4 steps of ``dt`` [s] (``current``: in an ocean current, an
+    input of every Function; see the module docstring)."""
     nd, pt, p = robot.n_dof, robot.n_thrusters, robot.n_actuators
     lim = np.asarray(robot.actuator_limits)
     # The actuator limits are the physical ones: the Healey drive limits its speed to them.
@@ -156,27 +164,33 @@ def build_plant(
     x = ca.SX.sym("x", 2 * nd + ns)
     F_cmd = ca.SX.sym("F_cmd", p)
     mask = ca.SX.sym("mask", p)
+    v_c = ca.SX.sym("v_c", 3)
+    extra, extra_names = ([v_c], ["v_c"]) if current else ([], [])
+    sfx = "_in_current" if current else ""
     q, w, s = x[:nd], x[nd : 2 * nd], x[2 * nd :]
     Fc = mask * ca.fmin(ca.fmax(F_cmd, lo), hi)
-    u_a = ca.mtimes(Et.T, w[:6])
+    w_flow = f["relative_velocity"](q, w, v_c) if current else w
+    u_a = ca.mtimes(Et.T, w_flow[:6])
     F_thr, P_thr = model.thrust_power(s, Fc[:pt], u_a)
     F_thr = mask[:pt] * F_thr
     F_del = ca.vertcat(F_thr, Fc[pt:])
     tau = ca.mtimes(E, F_del)
     M = f["mass_matrix"](q)
-    w_dot = ca.solve(M, tau - f["bias"](q, w))
+    bias = f["bias_in_current"](q, w, v_c) if current else f["bias"](q, w)
+    w_dot = ca.solve(M, tau - bias)
     q_dot = f["qdot"](q, w)
     s_dot = model.rhs(s, Fc[:pt], u_a) if ns else ca.SX(0, 1)
     x_dot = ca.vertcat(q_dot, w_dot, s_dot)
-    rhs = ca.Function("plant_rhs", [x, F_cmd, mask], [x_dot], ["x", "F_cmd", "mask"], ["x_dot"])
+    names = ["x", "F_cmd", "mask", *extra_names]
+    rhs = ca.Function(f"plant_rhs{sfx}", [x, F_cmd, mask, *extra], [x_dot], names, ["x_dot"])
 
     X = ca.SX.sym("x", 2 * nd + ns)
     U = ca.SX.sym("F_cmd", p)
     Mk = ca.SX.sym("mask", p, n_sub)
     xk = X
     for i in range(n_sub):
-        xk = _rk4(rhs, xk, U, Mk[:, i], dt)
-    period = ca.Function("plant_period", [X, U, Mk], [xk], ["x", "F_cmd", "mask"], ["x_next"])
+        xk = _rk4(lambda a, b, c: rhs(a, b, c, *extra), xk, U, Mk[:, i], dt)
+    period = ca.Function(f"plant_period{sfx}", [X, U, Mk, *extra], [xk], names, ["x_next"])
 
     # Outputs: delivered forces, motor current/voltage (Healey), electrical power.
     qd_joint = w[6:]
@@ -187,11 +201,12 @@ def build_plant(
         i_m = ca.SX.nan(pt, 1)
         V_m = ca.SX.nan(pt, 1)
     P = ca.vertcat(P_thr, P_joint)
+    drag = f["drag_vector_in_current"](q, w, v_c) if current else f["drag_vector"](q, w)
     outputs = ca.Function(
-        "plant_outputs",
-        [x, F_cmd, mask],
-        [F_del, i_m, V_m, P, f["drag_vector"](q, w), f["ee_position"](q), w_dot],
-        ["x", "F_cmd", "mask"],
+        f"plant_outputs{sfx}",
+        [x, F_cmd, mask, *extra],
+        [F_del, i_m, V_m, P, drag, f["ee_position"](q), w_dot],
+        names,
         ["F_del", "i_m", "V_m", "P_elec", "drag", "ee", "w_dot"],
     )
     return Plant(rhs=rhs, period=period, outputs=outputs, thruster_model=model, n_states=ns)

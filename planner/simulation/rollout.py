@@ -15,6 +15,9 @@ _SAT_TOL = 1e-3  # relative: |F| >= (1 - tol) |limit| counts as saturated
 #: Relative band of the delivered force counted as "at the limit": ``|F_delivered| >= (1 -
 #: tol) |limit|`` (the Healey drive's speed limit settles 0.06-0.1 % under the limit).
 DELIVERED_AT_LIMIT_TOL = 1e-2
+#: The thrust reserve of the budget metrics (the NLP's default ``thrust_reserve``): a
+#: thruster commanded beyond ``1 - RESERVE`` of its limit is eating into it.
+RESERVE = 0.1
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,8 @@ class Rollout:
         True quasi-acceleration at ``t_k``.
     mask : (K, p)
         Health mask known to the controller at ``t_k``.
+    current : (K, 3) [m/s] or None
+        The true ocean current (NED) over ``[t_k, t_k+1)``; None in still water.
     method, robot_name, task_name : str
     faults : tuple of (index, time [s])
     settings : dict
@@ -79,6 +84,7 @@ class Rollout:
     actuator_limits: np.ndarray
     settings: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)
+    current: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
@@ -108,7 +114,10 @@ def rollout_metrics(ro: Rollout, plant_mask: np.ndarray | None = None) -> dict:
     ``delivered_at_limit_time`` [s] and ``delivered_at_limit_count`` (how long and how
     often -- separate episodes -- the *delivered* force sat at the physical limit,
     ``|F_delivered| >= (1 - 1e-2) |limit|``, healthy actuators only), with
-    ``delivered_at_limit_time_total`` (any actuator) and ``delivered_at_limit_count_total``.
+    ``delivered_at_limit_time_total`` (any actuator) and ``delivered_at_limit_count_total``;
+    the thrust budget: ``thrust_use_mean`` (time mean of the largest share of its limit a
+    healthy thruster is commanded, ``|F_cmd| / limit`` on its side) and ``time_in_reserve``
+    [s] (time that share exceeds ``1 -`` :data:`RESERVE`).
     """
     return metrics_of({f.name: getattr(ro, f.name) for f in fields(ro)}, plant_mask)
 
@@ -149,6 +158,11 @@ def metrics_of(rollout_fields: Mapping[str, Any], plant_mask: np.ndarray | None 
     failed = mask < 0.5
     failed_max = float(np.max(np.abs(Fd[failed]))) if failed.any() else 0.0
     over = np.maximum(Fc - hi, lo - Fc)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        share = np.where(
+            Fc >= 0, Fc / np.where(hi > 0, hi, np.inf), Fc / np.where(lo < 0, lo, -np.inf)
+        )
+    use = np.nanmax(np.where(healthy[:, :pt], share[:, :pt], 0.0), axis=1, initial=0.0)
     m: dict[str, Any] = {
         "ee_error_rms": float(np.sqrt(np.nanmean(err**2))),
         "ee_error_max": float(np.nanmax(err)),
@@ -175,5 +189,7 @@ def metrics_of(rollout_fields: Mapping[str, Any], plant_mask: np.ndarray | None 
         "delivered_at_limit_count_total": int(episodes.sum()),
         "failed_delivered_max": failed_max,
         "command_outside_bounds": float(max(0.0, np.nanmax(over))),
+        "thrust_use_mean": float(np.nansum(use * dt) / max(float(np.sum(dt)), 1e-12)),
+        "time_in_reserve": float(np.sum(dt[use > 1.0 - RESERVE])),
     }
     return m

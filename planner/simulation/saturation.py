@@ -37,8 +37,10 @@ __all__ = ["JerkReferences", "SaturationLaw", "build_saturation_terms"]
 _SAT_CLIP_MARGIN = 5e-4
 
 
-def build_saturation_terms(dyn: Dynamics, E: np.ndarray) -> ca.Function:
-    """The terms of the paper's dynamic-state-feedback law (eqs. 27, 30) on the nominal model.
+def build_saturation_terms(dyn: Dynamics, E: np.ndarray, current: bool = False) -> ca.Function:
+    """The terms of the paper's dynamic-state-feedback law (eqs. 27, 30) on the nominal model
+    (``saturation_terms_in_current`` with ``current``: the bias in a constant current
+    ``v_c`` (3,) NED [m/s], the last input).
 
     ``saturation_terms(q, w, F) -> (eta, lam, gamma, q_dot)``::
 
@@ -58,18 +60,21 @@ def build_saturation_terms(dyn: Dynamics, E: np.ndarray) -> ca.Function:
     f = dyn.functions
     q, w = ca.SX.sym("q", nd), ca.SX.sym("w", nd)
     F = ca.SX.sym("F", p)
+    v_c = ca.SX.sym("v_c", 3)
     tau = ca.mtimes(ca.DM(np.asarray(E)), F)
-    w_dot = ca.solve(f["mass_matrix"](q), tau - f["bias"](q, w))
+    bias = f["bias_in_current"](q, w, v_c) if current else f["bias"](q, w)
+    w_dot = ca.solve(f["mass_matrix"](q), tau - bias)
     q_dot = f["qdot"](q, w)
     qdd = f["qddot"](q, w, w_dot)
     eta = ca.jacobian(qdd, F)
     lam = ca.substitute(qdd, F, ca.DM.zeros(p))
     gamma = ca.jtimes(qdd, ca.vertcat(q, w), ca.vertcat(q_dot, w_dot))
+    extra = [v_c] if current else []
     return ca.Function(
-        "saturation_terms",
-        [q, w, F],
+        "saturation_terms_in_current" if current else "saturation_terms",
+        [q, w, F, *extra],
         [eta, lam, gamma, q_dot],
-        ["q", "w", "F"],
+        ["q", "w", "F", *(["v_c"] * current)],
         ["eta", "lam", "gamma", "q_dot"],
     )
 
@@ -161,6 +166,9 @@ class SaturationLaw:
         Reference and derivatives at the control instants.
     control_dt
         Control period [s].
+    current
+        The current the law knows, (3,) NED [m/s], for ``terms`` built with ``current``
+        (None: still water).
     """
 
     def __init__(
@@ -170,8 +178,10 @@ class SaturationLaw:
         gains: Mapping[str, np.ndarray],
         refs: JerkReferences,
         control_dt: float,
+        current: np.ndarray | None = None,
     ) -> None:
         self._terms = terms
+        self._extra = () if current is None else (np.asarray(current, dtype=float),)
         self._refs = refs
         self._dt = control_dt
         self._nd, self._p = robot.n_dof, robot.n_actuators
@@ -194,7 +204,7 @@ class SaturationLaw:
 
     def _terms_at(self, y: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, ...]:
         """``(eta, lam, gamma, q_dot)`` at the measurement ``y`` and forces ``F``."""
-        eta, lam, gam, qdot = self._terms(y[: self._nd], y[self._nd :], F)
+        eta, lam, gam, qdot = self._terms(y[: self._nd], y[self._nd :], F, *self._extra)
         return (
             np.asarray(eta),
             np.asarray(lam).ravel(),

@@ -1,0 +1,68 @@
+"""Zero current is still water, bit for bit: the dynamics, the three methods' plans and two
+closed-loop rollouts against numbers frozen by the code before currents existed.
+
+``tests/data/still_water_reference.npz`` was written by ``benchmarks/still_water.py
+--freeze`` at commit 0f22569 (before this feature); the present code recomputes the same
+numbers without a current and with ``current = [0, 0, 0]``. The comparison is exact when
+the closed forms and the NLP run as compiled code (as when the file was written; the
+interpreted fallback rounds differently, then 1e-9 relative).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner.compiled import COMPILER
+from problems.trajectory.compile import compiler_available
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data" / "still_water_reference.npz"
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location(
+        "still_water", ROOT / "benchmarks" / "still_water.py"
+    )
+    mod = importlib.util.module_from_spec(spec)
+    saved = list(sys.path)
+    try:
+        spec.loader.exec_module(mod)
+    finally:
+        sys.path[:] = saved
+    return mod
+
+
+@pytest.fixture(scope="module")
+def frozen():
+    with np.load(DATA) as data:
+        return {k: data[k] for k in data.files}
+
+
+def _compare(now: dict, frozen: dict, keys: list[str]) -> None:
+    exact = compiler_available(COMPILER)
+    for k in keys:
+        if exact:
+            assert np.array_equal(now[k], frozen[k]), (k, float(np.abs(now[k] - frozen[k]).max()))
+        else:
+            scale = max(1.0, float(np.abs(frozen[k]).max()))
+            assert np.abs(now[k] - frozen[k]).max() <= 1e-9 * scale, k
+
+
+def test_no_current_is_todays_still_water(frozen):
+    sw = _script()
+    now = sw.compute(None)
+    assert set(now) == set(frozen)
+    _compare(now, frozen, sorted(frozen))
+
+
+def test_zero_current_is_still_water(frozen):
+    """``environment.current = [0, 0, 0]`` for every method, ``current = [0, 0, 0]`` for
+    the dynamics and ``simulate``: the same numbers."""
+    sw = _script()
+    now = sw.compute([0.0, 0.0, 0.0])
+    _compare(now, frozen, sorted(frozen))
