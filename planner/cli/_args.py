@@ -15,10 +15,12 @@ from typing import Any
 from models.errors import InvalidRequestError
 
 __all__ = [
+    "add_current_argument",
     "add_fault_argument",
     "add_option_arguments",
     "add_task_arguments",
     "method_options",
+    "parse_current",
     "parse_faults",
     "task_spec",
 ]
@@ -103,3 +105,25 @@ def method_options(options_json: str | None, items: Sequence[str]) -> dict | Non
         except json.JSONDecodeError:
             options[key] = value
     return options or None
+
+
+def add_current_argument(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--current VN,VE,VD``: an ocean current, NED [m/s]; ``what`` says whose."""
+    parser.add_argument("--current", default=None, metavar="VN,VE,VD", help=what)
+
+
+def parse_current(text: str | None) -> list[float] | None:
+    """``"0,0.3,0"`` -> ``[0.0, 0.3, 0.0]`` (None stays None); ranges are checked where the
+    current is used."""
+    if text is None:
+        return None
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3:
+        raise InvalidRequestError(
+            f"--current {text!r}: expected three numbers VN,VE,VD [m/s], e.g. 0,0.3,0",
+            field="current",
+        )
+    return values

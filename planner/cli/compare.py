@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from models.errors import UVMSPlannerError
 from planner.comparison import list_scenarios, load_scenario, run_comparison
+from planner.comparison.scenarios import scenario_text
 
 __all__ = ["HELP", "add_arguments", "run"]
 
@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         scn = load_scenario(args.scenario)
         if args.show_scenario:
-            print(Path(scn.source).read_text())
+            print(scenario_text(scn))
             return 0
         methods = [m.strip() for m in args.methods.split(",")] if args.methods else None
         out = args.out or f"compare-{scn.name}"

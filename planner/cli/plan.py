@@ -7,10 +7,12 @@ import json
 
 import planner
 from planner.cli._args import (
+    add_current_argument,
     add_fault_argument,
     add_option_arguments,
     add_task_arguments,
     method_options,
+    parse_current,
     parse_faults,
     task_spec,
 )
@@ -28,6 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_fault_argument(parser)
     add_option_arguments(parser)
     parser.add_argument("--time-budget", type=float, default=None, help="planning time budget [s]")
+    add_current_argument(parser, "plan in this ocean current, NED [m/s] (e.g. 0,0.3,0)")
     parser.add_argument("--out", default=None, help="write the plan to this .npz file")
     parser.add_argument("--json", default=None, help="write metrics and stats to this JSON file")
 
@@ -42,6 +45,7 @@ def run(args: argparse.Namespace) -> int:
         faults=parse_faults(args.fault),
         options=options,
         time_budget=args.time_budget,
+        environment=None if args.current is None else {"current": parse_current(args.current)},
     )
     print(_table(plan.summary_rows()))
     if args.out:

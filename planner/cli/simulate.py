@@ -9,6 +9,7 @@ from pathlib import Path
 
 import models
 from models.errors import InvalidRequestError, UVMSPlannerError
+from planner.cli._args import add_current_argument, parse_current
 from planner.comparison.report import jsonable
 from planner.plan_result import Plan
 from planner.simulation import CONTROLLERS, THRUSTER_MODELS, simulate
@@ -41,6 +42,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="closed-loop controller (default: computed-torque; 'saturation' is the "
         "paper's dynamic-state-feedback law, eqs. 30-37)",
     )
+    add_current_argument(parser, "the true ocean current, NED [m/s] (default: the plan's)")
+    parser.add_argument(
+        "--current-error", default=None, help='JSON {"speed": m/s, "direction_deg": deg}'
+    )
+    parser.add_argument(
+        "--current-disturbance",
+        default=None,
+        help='JSON {"std": m/s, "time_constant": s} (Gauss-Markov; default 0.05, 60)',
+    )
     parser.add_argument("--out", default=None, help="write the metrics as JSON to this file")
 
 
@@ -69,6 +79,11 @@ def run(args: argparse.Namespace) -> int:
             controller=args.controller,
             dt=args.dt,
             control_dt=args.control_dt,
+            current=parse_current(args.current),
+            current_error=json.loads(args.current_error) if args.current_error else None,
+            current_disturbance=(
+                json.loads(args.current_disturbance) if args.current_disturbance else None
+            ),
         )
     except (UVMSPlannerError, json.JSONDecodeError) as e:
         print(f"simulate: error: {e}", file=sys.stderr)

@@ -41,6 +41,8 @@ TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("t_sat_s", "time_at_saturation_total", "sim"),
     ("t_lim_s", "delivered_at_limit_time_total", "sim"),
     ("n_lim", "delivered_at_limit_count_total", "sim"),
+    ("use_mean", "thrust_use_mean", "sim"),
+    ("t_resv_s", "time_in_reserve", "sim"),
     ("veh_acc_max", "vehicle_peak_acceleration", "sim"),
     ("veh_speed_max", "vehicle_peak_speed", "sim"),
     ("wall/sim", "wall_time_ratio", "sim"),
@@ -183,7 +185,9 @@ def report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> s
         "[m]; energy_J electrical energy [J]; drag_int_Ns int |D w| dt [N s]; peak/limit "
         "delivered peak |F|/limit; t_sat_s time any healthy actuator's command is "
         "saturated [s]; t_lim_s time any healthy actuator delivers its physical limit "
-        "(within 1 %) [s], n_lim how often (episodes, all actuators); "
+        "(within 1 %) [s], n_lim how often (episodes, all actuators); use_mean the thrust "
+        "budget used: time mean of the largest share of its limit a healthy thruster is "
+        "commanded; t_resv_s time that share is inside the 10 % reserve [s]; "
         "veh_acc_max, veh_speed_max vehicle peak linear acceleration [m/s^2] and speed "
         "[m/s]; wall/sim simulation wall time / simulated time.",
     ]

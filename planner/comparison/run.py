@@ -36,6 +36,8 @@ __all__ = ["POSTURES", "Comparison", "run_comparison"]
 
 #: File name of the posture strip in a report folder.
 POSTURES = "postures.png"
+#: Simulation keys of a scenario passed on to the run: the true current (planner.simulate).
+_CURRENT_KEYS = ("current", "current_error", "current_disturbance")
 
 
 @dataclass(frozen=True)
@@ -175,6 +177,7 @@ def _run_method(
             faults=faults,
             options=spec["options"] or None,
             dynamics=None,
+            environment=spec.get("environment", scn.environment),
         )
     except Exception as e:
         row.update(status="failed", error=f"plan: {type(e).__name__}: {e}")
@@ -193,6 +196,7 @@ def _run_method(
             noise=scn.noise,
             gains=sim_opts.get("gains"),
             duration=sim_opts.get("duration"),
+            **{k: sim_opts[k] for k in _CURRENT_KEYS if k in sim_opts},
         )
     except Exception as e:
         row.update(status="sim-failed", error=f"simulate: {type(e).__name__}: {e}")

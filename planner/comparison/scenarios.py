@@ -16,21 +16,25 @@ A *scenario* is a TOML file (the named ones ship in the package's ``scenarios`` 
     params = {ramp = true}
     [actuator_limits]                    # optional overrides, name = [min, max]
     T1 = [-400.0, 400.0]
-    [simulation]                         # optional: dt, control_dt, duration
-    dt = 0.002
+    environment = {current = [0.0, 0.3, 0.0]}   # optional: what every method plans in
+    [simulation]                         # optional: dt, control_dt, duration; the true
+    dt = 0.002                           # current, its error and disturbance (see
+    current = [0.0, 0.3, 0.0]            # planner.simulate), default each plan's own
     [[methods]]
     method = "pseudoinverse"
     [[methods]]
     method = "udmp-closed-form"
     label = "udmp (case I)"
     options = {case = 1}
+    environment = {}                     # optional: this method's own (here still water)
     [[claims]]                           # the paper's qualitative claims, checked in the run
     text = "UDMP uses less electrical energy than the pseudoinverse"
     metric = "energy"                    # a rollout metric, or "plan.<metric>"
     method = "udmp-closed-form"          # a method label
     less_than = "pseudoinverse"          # another label ... or: at_most = <number>
 
-Unknown keys are errors (the message lists the allowed ones).
+Unknown keys are errors (the message lists the allowed ones). Besides the files, the
+scenarios of :mod:`planner.comparison.current_scenarios` (TOML text in a module) are named.
 """
 
 from __future__ import annotations
@@ -47,8 +51,9 @@ import tomllib
 from models.errors import InvalidRequestError, UnknownNameError
 from models.robot import Robot
 from models.robot_file import load_robot
+from planner.comparison.current_scenarios import SCENARIOS as _MODULE_SCENARIOS
 
-__all__ = ["Scenario", "list_scenarios", "load_scenario"]
+__all__ = ["Scenario", "list_scenarios", "load_scenario", "scenario_text"]
 
 _SCENARIO_KEYS = {
     "name",
@@ -65,9 +70,11 @@ _SCENARIO_KEYS = {
     "methods",
     "claims",
     "reference",
+    "environment",
 }
 _SIM_KEYS = {"dt", "control_dt", "duration", "allocation_backend", "gains"}
-_METHOD_KEYS = {"method", "label", "options"}
+_SIM_KEYS |= {"current", "current_error", "current_disturbance"}
+_METHOD_KEYS = {"method", "label", "options", "environment"}
 _CLAIM_KEYS = {"text", "metric", "method", "less_than", "at_most", "at_least"}
 
 
@@ -90,6 +97,7 @@ class Scenario:
     claims: tuple[dict, ...] = ()
     reference: str = ""
     source: str = ""
+    environment: dict | None = None
 
     def load_robot(self) -> Robot:
         """The robot with the scenario's actuator-limit overrides."""
@@ -111,7 +119,15 @@ def list_scenarios() -> dict[str, str]:
         with open(p, "rb") as fh:
             lines = tomllib.load(fh).get("description", "").strip().splitlines()
         out[p.stem] = lines[0] if lines else ""
-    return out
+    for name, text in _MODULE_SCENARIOS.items():
+        out[name] = tomllib.loads(text).get("description", "").strip().splitlines()[0]
+    return dict(sorted(out.items()))
+
+
+def scenario_text(scn: Scenario) -> str:
+    """The TOML text a scenario was read from (to copy and edit)."""
+    name = scn.source.partition(":")[2] if scn.source.startswith("module:") else None
+    return _MODULE_SCENARIOS[name] if name in _MODULE_SCENARIOS else Path(scn.source).read_text()
 
 
 def _check_keys(d: Mapping, allowed: set, where: str) -> None:
@@ -172,11 +188,16 @@ def load_scenario(name_or_path: str | os.PathLike | Mapping) -> Scenario:
         claims=tuple(claims),
         reference=str(data.get("reference", "")),
         source=source,
+        environment=dict(data["environment"]) if "environment" in data else None,
     )
 
 
 def _read(s: str) -> tuple[dict, str]:
     """The TOML table of a scenario name or path, and the file it came from."""
+    if s in _MODULE_SCENARIOS:
+        data = tomllib.loads(_MODULE_SCENARIOS[s])
+        data.setdefault("name", s)
+        return data, f"module:{s}"
     path = Path(s)
     if not (path.suffix == ".toml" or path.exists()):
         path = _scenario_dir() / f"{s}.toml"
@@ -212,6 +233,7 @@ def _methods(tables: Any) -> list[dict]:
                 "method": m["method"],
                 "label": m.get("label", m["method"]),
                 "options": dict(m.get("options", {})),
+                **({"environment": dict(m["environment"])} if "environment" in m else {}),
             }
         )
     labels = [m["label"] for m in methods]
