@@ -34,21 +34,27 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import casadi as ca
 import numpy as np
 
 from models.currents import MAX_CURRENT_SPEED, CurrentProfile
+from models.dynamics import Dynamics
 from models.errors import InvalidRequestError
+from models.robot import Robot
 from planner.simulation.control import build_computed_torque
 from planner.simulation.plant import Plant, build_plant
 from planner.simulation.saturation import build_saturation_terms
 
-if TYPE_CHECKING:
-    from planner.simulation.loop import ClosedLoop
-
-__all__ = ["CurrentError", "CurrentFunctions", "GaussMarkov", "TrueCurrent", "current_functions"]
+__all__ = [
+    "CurrentError",
+    "CurrentFunctions",
+    "GaussMarkov",
+    "LoopModels",
+    "TrueCurrent",
+    "current_functions",
+]
 
 #: Default disturbance: stationary standard deviation [m/s] and correlation time [s].
 GAUSS_MARKOV_STD = 0.05
@@ -257,11 +263,26 @@ class CurrentFunctions(NamedTuple):
     saturation_terms: ca.Function | None
 
 
-def current_functions(loop: ClosedLoop) -> CurrentFunctions:
-    """Build ``loop``'s :class:`CurrentFunctions` (its robots, models, steps)."""
+class LoopModels(Protocol):
+    """What :func:`current_functions` reads of a closed loop (a
+    :class:`~planner.simulation.loop.ClosedLoop`)."""
+
+    plant_robot: Robot
+    plant_dyn: Dynamics
+    nominal: Dynamics
+    thrusters: str
+    dt: float
+    n_sub: int
+    controller_name: str
+
+
+def current_functions(loop: LoopModels) -> CurrentFunctions:
+    """A closed loop's :class:`CurrentFunctions`: the plant of ``loop.plant_robot`` (its
+    model, thruster model and RK4 steps) and the controller on ``loop.nominal`` (with the
+    saturation law's terms when that is the loop's controller)."""
     plant = build_plant(loop.plant_robot, loop.plant_dyn, loop.thrusters, loop.dt, loop.n_sub, True)
     terms = None
     if loop.controller_name == "saturation":
-        E = np.asarray(loop.robot.allocation_matrix)
+        E = np.asarray(loop.nominal.robot.allocation_matrix)
         terms = build_saturation_terms(loop.nominal, E, current=True)
     return CurrentFunctions(plant, build_computed_torque(loop.nominal, current=True), terms)

@@ -242,13 +242,8 @@ class ClosedLoop:
         plant_masks = robot.fault_mask(faults, sub_t.ravel()).reshape(K, self.n_sub, p)
         ctrl_masks = robot.fault_mask(faults, t[:-1]).reshape(K, p)
         meas_noise = sensor.draw(self.seed, K)
-        water = TrueCurrent.of_run(
-            plan.environment.get("current"),
-            current,
-            current_error,
-            current_disturbance,
-            self.seed,
-        )
+        water_args = (current, current_error, current_disturbance, self.seed)
+        water = TrueCurrent.of_run(plan.environment.get("current"), *water_args)
         parts = self._current_parts() if water is not None else None
         currents = water.series(t[:-1]) if water is not None else None  # (K, 3)
         plant = self._plant if parts is None else parts.plant
@@ -341,9 +336,7 @@ class ClosedLoop:
         if self.controller_name == "saturation":
             jerk_refs = JerkReferences.from_plan(self.nominal, plan, refs)
             terms = self._sat_terms if parts is None else parts.saturation_terms
-            return SaturationLaw(
-                terms, self.robot, gains, jerk_refs, self.control_dt, current=known
-            )
+            return SaturationLaw(terms, self.robot, gains, jerk_refs, self.control_dt, known)
         ct = self._computed_torque if parts is None else parts.computed_torque
         return ComputedTorque(ct, self._qp, gains, refs, self.control_dt, current=known)
 
@@ -361,9 +354,9 @@ class ClosedLoop:
 
         ``meas_noise`` (K, 2 (6+n)) is added to the true ``[q, w]``; ``ctrl_masks`` (K, p)
         is the health mask the controller knows, ``plant_masks`` (K, n_sub, p) the one
-        the plant enforces per RK4 step; ``currents`` (K, 3) the true current per period
-        for a ``plant`` in a current. A non-finite plant state stops the loop: the rest of
-        the record is NaN (``diverged`` in the metrics).
+        the plant enforces per RK4 step (``currents`` (K, 3): the true current per period,
+        for a ``plant`` in a current). A non-finite plant state stops the loop: the
+        rest of the record is NaN (``diverged`` in the metrics).
         """
         nd, p = self.robot.n_dof, self.robot.n_actuators
         K = meas_noise.shape[0]
