@@ -15,12 +15,14 @@ from typing import Any
 from models.errors import InvalidRequestError
 
 __all__ = [
+    "add_current_argument",
     "add_environment_argument",
     "add_fault_argument",
     "add_option_arguments",
     "add_task_arguments",
     "environment_spec",
     "method_options",
+    "parse_current",
     "parse_faults",
     "task_spec",
 ]
@@ -60,10 +62,11 @@ def add_environment_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def environment_spec(value: str | None) -> dict[str, Any] | None:
-    """The ``--environment`` value as a dict (a ``.json`` file or ``@FILE`` is read)."""
+def environment_spec(value: str | None, current: str | None = None) -> dict[str, Any] | None:
+    """The ``--environment`` value as a dict (a ``.json`` file or ``@FILE`` is read), with
+    ``--current VN,VE,VD`` (when given) as its ``current``; None when neither is given."""
     if value is None:
-        return None
+        return None if current is None else {"current": parse_current(current)}
     try:
         if value.endswith(".json") or value.startswith("@"):
             with open(value.removeprefix("@"), encoding="utf-8") as fh:
@@ -80,6 +83,13 @@ def environment_spec(value: str | None) -> dict[str, Any] | None:
             f"--environment: must be a JSON object, got {type(data).__name__}",
             field="environment",
         )
+    if current is not None:
+        if "current" in data:
+            raise InvalidRequestError(
+                "--current: the --environment already names a current; give one of them",
+                field="environment.current",
+            )
+        data["current"] = parse_current(current)
     return data
 
 
@@ -140,3 +150,25 @@ def method_options(options_json: str | None, items: Sequence[str]) -> dict | Non
         except json.JSONDecodeError:
             options[key] = value
     return options or None
+
+
+def add_current_argument(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--current VN,VE,VD``: an ocean current, NED [m/s]; ``what`` says whose."""
+    parser.add_argument("--current", default=None, metavar="VN,VE,VD", help=what)
+
+
+def parse_current(text: str | None) -> list[float] | None:
+    """``"0,0.3,0"`` -> ``[0.0, 0.3, 0.0]`` (None stays None); ranges are checked where the
+    current is used."""
+    if text is None:
+        return None
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3:
+        raise InvalidRequestError(
+            f"--current {text!r}: expected three numbers VN,VE,VD [m/s], e.g. 0,0.3,0",
+            field="current",
+        )
+    return values

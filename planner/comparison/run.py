@@ -47,6 +47,8 @@ __all__ = ["POSTURES", "Comparison", "run_comparison"]
 
 #: File name of the posture strip in a report folder.
 POSTURES = "postures.png"
+#: Simulation keys of a scenario passed on to the run: the true current (planner.simulate).
+_CURRENT_KEYS = ("current", "current_error", "current_disturbance")
 
 
 @dataclass(frozen=True)
@@ -216,6 +218,7 @@ def _run_method(spec: dict, scn: Scenario, robot: Robot, loops: _Loops | None) -
             options=spec["options"] or None,
             start_state=scn.start_state,
             dynamics=None,
+            environment=spec.get("environment", scn.environment),
         )
     except Exception as e:
         row.update(status="failed", error=f"plan: {type(e).__name__}: {e}")
@@ -237,6 +240,7 @@ def _run_method(spec: dict, scn: Scenario, robot: Robot, loops: _Loops | None) -
             gains=spec.get("gains") or sim_opts.get("gains"),
             duration=sim_opts.get("duration"),
             replanning=policy(spec),
+            **{k: sim_opts[k] for k in _CURRENT_KEYS if k in sim_opts},
         )
     except Exception as e:
         row.update(status="sim-failed", error=f"simulate: {type(e).__name__}: {e}")

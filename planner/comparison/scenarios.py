@@ -16,8 +16,10 @@ A *scenario* is a TOML file (the named ones ship in the package's ``scenarios`` 
     params = {ramp = true}
     [actuator_limits]                    # optional overrides, name = [min, max]
     T1 = [-400.0, 400.0]
-    [simulation]                         # optional: dt, control_dt, duration
-    dt = 0.002
+    environment = {current = [0.0, 0.3, 0.0]}   # optional: what every method plans in
+    [simulation]                         # optional: dt, control_dt, duration; the true
+    dt = 0.002                           # current, its error and disturbance (see
+    current = [0.0, 0.3, 0.0]            # planner.simulate), default each plan's own
     [[methods]]
     method = "pseudoinverse"
     [[methods]]
@@ -29,6 +31,7 @@ A *scenario* is a TOML file (the named ones ship in the package's ``scenarios`` 
     label = "case 3, saturation law"     # scenario's), controller, gains
     actuator_limits = {T7 = [-150.0, 150.0]}
     controller = "saturation"            # computed-torque (default) | saturation
+    environment = {}                     # optional: this method's own (here still water)
     [[claims]]                           # the paper's qualitative claims, checked in the run
     text = "UDMP uses less electrical energy than the pseudoinverse"
     metric = "energy"                    # a rollout metric, or "plan.<metric>"
@@ -45,7 +48,8 @@ A *scenario* is a TOML file (the named ones ship in the package's ``scenarios`` 
 
 ``start_state = {q = [...], w = [...]}`` (optional) starts every plan and flight there
 (default: the robot's home pose at rest). Unknown keys are errors (the message lists the
-allowed ones).
+allowed ones). Besides the files, the scenarios of
+:mod:`planner.comparison.current_scenarios` (TOML text in a module) are named.
 """
 
 from __future__ import annotations
@@ -62,9 +66,10 @@ import tomllib
 from models.errors import InvalidRequestError, UnknownNameError
 from models.robot import Robot
 from models.robot_file import load_robot
+from planner.comparison.current_scenarios import SCENARIOS as _MODULE_SCENARIOS
 from planner.comparison.unforeseen import METHOD_KEYS, check_method
 
-__all__ = ["Scenario", "list_scenarios", "load_scenario", "method_spec"]
+__all__ = ["Scenario", "list_scenarios", "load_scenario", "method_spec", "scenario_text"]
 
 _SCENARIO_KEYS = {
     "name",
@@ -82,8 +87,10 @@ _SCENARIO_KEYS = {
     "claims",
     "reference",
     "start_state",
+    "environment",
 }
 _SIM_KEYS = {"dt", "control_dt", "duration", "allocation_backend", "gains", "controller"}
+_SIM_KEYS |= {"current", "current_error", "current_disturbance"}
 #: Plan and flight arrays a ``differs_from`` claim may compare.
 _PLAN_ARRAYS = {"plan.F", "plan.q", "plan.w", "plan.w_dot", "F_cmd", "F_delivered", "q", "w"}
 _METHOD_KEYS = {
@@ -94,6 +101,7 @@ _METHOD_KEYS = {
     "actuator_limits",
     "controller",
     "gains",
+    "environment",
 } | METHOD_KEYS
 _CLAIM_KEYS = {
     "text",
@@ -128,6 +136,7 @@ class Scenario:
     reference: str = ""
     source: str = ""
     start_state: dict | None = None
+    environment: dict | None = None
 
     def load_robot(self) -> Robot:
         """The robot with the scenario's actuator-limit overrides."""
@@ -149,7 +158,15 @@ def list_scenarios() -> dict[str, str]:
         with open(p, "rb") as fh:
             lines = tomllib.load(fh).get("description", "").strip().splitlines()
         out[p.stem] = lines[0] if lines else ""
-    return out
+    for name, text in _MODULE_SCENARIOS.items():
+        out[name] = tomllib.loads(text).get("description", "").strip().splitlines()[0]
+    return dict(sorted(out.items()))
+
+
+def scenario_text(scn: Scenario) -> str:
+    """The TOML text a scenario was read from (to copy and edit)."""
+    name = scn.source.partition(":")[2] if scn.source.startswith("module:") else None
+    return _MODULE_SCENARIOS[name] if name in _MODULE_SCENARIOS else Path(scn.source).read_text()
 
 
 def _check_keys(d: Mapping, allowed: set, where: str) -> None:
@@ -208,11 +225,16 @@ def load_scenario(name_or_path: str | os.PathLike | Mapping) -> Scenario:
         reference=str(data.get("reference", "")),
         source=source,
         start_state=dict(data["start_state"]) if data.get("start_state") else None,
+        environment=dict(data["environment"]) if "environment" in data else None,
     )
 
 
 def _read(s: str) -> tuple[dict, str]:
     """The TOML table of a scenario name or path, and the file it came from."""
+    if s in _MODULE_SCENARIOS:
+        data = tomllib.loads(_MODULE_SCENARIOS[s])
+        data.setdefault("name", s)
+        return data, f"module:{s}"
     path = Path(s)
     if not (path.suffix == ".toml" or path.exists()):
         path = _scenario_dir() / f"{s}.toml"
@@ -276,6 +298,7 @@ def _methods(tables: Any) -> list[dict]:
                 controller=m.get("controller"),
                 gains=dict(m["gains"]) if "gains" in m else None,
                 **check_method(m, f"scenario.methods[{i}]"),
+                **({"environment": dict(m["environment"])} if "environment" in m else {}),
             )
         )
     labels = [m["label"] for m in methods]

@@ -290,7 +290,9 @@ class PlanRequest(DeclaredRoot):
     actuator_limits: ActuatorLimits | None = None
     options: Params | None = Field(None, description="The method's options.")
     allowed_planning_time: Budget | None = None
-    environment: Environment = Field(None, description="Seabed, obstacles and clearance.")
+    environment: Environment = Field(
+        None, description="Seabed, obstacles, clearance and ocean current."
+    )
     replan: Replan = Field(
         None, description="Re-plan an earlier plan from start_state (start_state required)."
     )

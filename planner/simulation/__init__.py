@@ -3,8 +3,8 @@
 =================  ====================================================================
 module             holds
 =================  ====================================================================
-``loop``           :class:`ClosedLoop` (built once per robot, run on many plans) and
-                   :func:`simulate`
+``loop``           :class:`ClosedLoop` (built once per robot, run on many plans)
+``simulate``       :func:`simulate`: one plan, one flight
 ``plant``          the perturbed robot, thruster models, faults and the plant's CasADi
                    Functions (RK4 over one control period)
 ``control``        the controller interface and computed torque + allocation QP
@@ -18,11 +18,12 @@ module             holds
 """
 
 from planner.simulation.gains import default_gains, saturation_constants
-from planner.simulation.loop import CONTROLLERS, ClosedLoop, simulate
+from planner.simulation.loop import CONTROLLERS, ClosedLoop
 from planner.simulation.noise import NOISE_CHANNELS, NOISE_PRESETS, PAPER_NOISE
 from planner.simulation.plant import THRUSTER_MODELS
 from planner.simulation.replanning import ReplanPolicy
 from planner.simulation.rollout import Rollout, rollout_metrics
+from planner.simulation.simulate import simulate
 
 __all__ = [
     "CONTROLLERS",

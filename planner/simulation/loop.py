@@ -23,6 +23,10 @@ robot (``model_error``), the thruster model between commanded and delivered thru
 limits, and the fault schedule: a failed actuator delivers exactly 0 from the first plant
 step that starts at or after its fault time, whatever is commanded.
 
+Ocean currents (:mod:`planner.simulation.currents`): a plan made in a current is flown in
+it, and ``current``, ``current_error``, ``current_disturbance`` make the true water differ;
+the controller knows the planned current only. Still-water runs are those of before.
+
 Electrical power: thrusters from the thruster model (``P = V_m i_m`` for Healey; the
 calibrated ``k |F|^{3/2}`` for the others); joint motors ``P = |tau qdot| / 0.8`` (a drive
 efficiency of 0.8, no copper loss model). The electrical energy counts positive power only
@@ -32,6 +36,7 @@ on the control grid.
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Mapping
 from typing import Any, NamedTuple
@@ -44,11 +49,13 @@ from models.errors import InvalidRequestError, UnknownNameError
 from models.robot import Robot
 from planner.plan_result import Plan
 from planner.simulation.control import ComputedTorque, Controller, build_computed_torque
+from planner.simulation.currents import CurrentFunctions, TrueCurrent, current_functions
 from planner.simulation.gains import resolve_gains
 from planner.simulation.noise import SensorNoise
 from planner.simulation.plant import (
     JOINT_MOTOR_EFFICIENCY,
     THRUSTER_MODELS,
+    Plant,
     build_plant,
     perturbed_robot,
 )
@@ -58,7 +65,7 @@ from planner.simulation.rollout import Rollout, metrics_of
 from planner.simulation.saturation import JerkReferences, SaturationLaw, build_saturation_terms
 from problems.allocation import AllocationQP
 
-__all__ = ["CONTROLLERS", "ClosedLoop", "simulate"]
+__all__ = ["CONTROLLERS", "ClosedLoop"]
 
 #: Closed-loop controllers: computed torque + allocation QP, or the paper's saturation law.
 CONTROLLERS = ("computed-torque", "saturation")
@@ -175,7 +182,16 @@ class ClosedLoop:
             robot.allocation_matrix, robot.actuator_limits, backend=allocation_backend
         )
         self.allocation_backend = allocation_backend
+        self._in_current: CurrentFunctions | None = None  # built on the first run in a current
+        self._lock = threading.Lock()
         self.build_time = time.perf_counter() - t0
+
+    def _current_parts(self) -> CurrentFunctions:
+        """The plant and controller Functions in a current (built once, on first use)."""
+        with self._lock:
+            if self._in_current is None:
+                self._in_current = current_functions(self)
+        return self._in_current
 
     @property
     def functions(self) -> dict:
@@ -197,6 +213,9 @@ class ClosedLoop:
         duration: float | None = None,
         initial_state: Mapping[str, Any] | None = None,
         replanning: ReplanPolicy | None = None,
+        current: Any = None,
+        current_error: Any = None,
+        current_disturbance: Any = None,
     ) -> Rollout:
         """Simulate ``plan`` in closed loop; see :func:`simulate` for the arguments."""
         robot = self.robot
@@ -234,16 +253,24 @@ class ClosedLoop:
             known = replanner.controller_faults()
         ctrl_masks = robot.fault_mask(known, t[:-1]).reshape(K, p)
         meas_noise = sensor.draw(self.seed, K)
+        water_args = (current, current_error, current_disturbance, self.seed)
+        water = TrueCurrent.of_run(plan.environment.get("current"), *water_args)
+        parts = self._current_parts() if water is not None else None
+        currents = water.series(t[:-1]) if water is not None else None  # (K, 3)
+        plant = self._plant if parts is None else parts.plant
 
         t_wall = time.perf_counter()
-        controller = self._controller(plan, refs, g)
-        flight = self._fly(controller, x0, meas_noise, ctrl_masks, plant_masks, replanner)
+        controller = self._controller(plan, refs, g, parts, water)
+        flight = self._fly(
+            controller, x0, meas_noise, ctrl_masks, plant_masks, replanner, plant, currents
+        )
         wall = time.perf_counter() - t_wall
 
         X, F_cmd = flight.X, flight.F_cmd
-        outs = self._plant.outputs.map(K)
+        outs = plant.outputs.map(K)
+        extra = () if currents is None else (currents.T,)
         F_del, i_m, V_m, P, drag, _, w_dot = (
-            np.asarray(o).T for o in outs(X[:-1].T, F_cmd.T, plant_masks[:, 0, :].T)
+            np.asarray(o).T for o in outs(X[:-1].T, F_cmd.T, plant_masks[:, 0, :].T, *extra)
         )
         ee = np.asarray(self.plant_dyn.functions["ee_position"].map(K + 1)(X[:, :nd].T)).T
         settings = {
@@ -258,6 +285,7 @@ class ClosedLoop:
             "gains": {k: v.tolist() for k, v in g.items()},
             "dynamics_options": dict(self.dynamics_options),
             "joint_motor_efficiency": JOINT_MOTOR_EFFICIENCY,
+            **({"current": water.settings} if water is not None else {}),
         }
         fields = {
             "t": _ro(t),
@@ -282,6 +310,7 @@ class ClosedLoop:
             "faults": tuple(faults),
             "actuator_names": tuple(robot.actuator_names),
             "actuator_limits": _ro(np.array(robot.actuator_limits)),
+            "current": None if currents is None else _ro(currents),
         }
         metrics = {
             **metrics_of(fields, plant_masks[:, 0, :]),
@@ -308,13 +337,22 @@ class ClosedLoop:
         return np.concatenate([q0, w0, s0])
 
     def _controller(
-        self, plan: Plan, refs: References, gains: Mapping[str, np.ndarray]
+        self,
+        plan: Plan,
+        refs: References,
+        gains: Mapping[str, np.ndarray],
+        parts: CurrentFunctions | None = None,
+        water: TrueCurrent | None = None,
     ) -> Controller:
-        """A fresh controller of this loop's kind for one run."""
+        """A fresh controller of this loop's kind for one run (in a current: knowing the
+        planned one, ``water.planned``)."""
+        known = None if water is None else water.planned
         if self.controller_name == "saturation":
             jerk_refs = JerkReferences.from_plan(self.nominal, plan, refs)
-            return SaturationLaw(self._sat_terms, self.robot, gains, jerk_refs, self.control_dt)
-        return ComputedTorque(self._computed_torque, self._qp, gains, refs, self.control_dt)
+            terms = self._sat_terms if parts is None else parts.saturation_terms
+            return SaturationLaw(terms, self.robot, gains, jerk_refs, self.control_dt, known)
+        ct = self._computed_torque if parts is None else parts.computed_torque
+        return ComputedTorque(ct, self._qp, gains, refs, self.control_dt, current=known)
 
     def _fly(
         self,
@@ -324,12 +362,15 @@ class ClosedLoop:
         ctrl_masks: np.ndarray,
         plant_masks: np.ndarray,
         replanner: Replanner | None = None,
+        plant: Plant | None = None,
+        currents: np.ndarray | None = None,
     ) -> _Flight:
         """Run the loop from ``x0`` for ``K = len(meas_noise)`` control periods.
 
         ``meas_noise`` (K, 2 (6+n)) is added to the true ``[q, w]``; ``ctrl_masks`` (K, p)
         is the health mask the controller knows, ``plant_masks`` (K, n_sub, p) the one
-        the plant enforces per RK4 step. A non-finite plant state stops the loop: the
+        the plant enforces per RK4 step (``currents`` (K, 3): the true current per period,
+        for a ``plant`` in a current). A non-finite plant state stops the loop: the
         rest of the record is NaN (``diverged`` in the metrics). ``replanner`` (unforeseen
         faults) sees every measurement before the command.
         """
@@ -341,7 +382,7 @@ class ClosedLoop:
         tau = np.empty((K, nd))
         unmet = np.full(K, np.nan)
         statuses: dict[str, int] = {}
-        period = self._plant.period
+        period = (self._plant if plant is None else plant).period
         x = x0
         for k in range(K):
             y = x[: 2 * nd] + meas_noise[k]
@@ -350,7 +391,8 @@ class ClosedLoop:
             cmd = controller.command(k, y, ctrl_masks[k])
             statuses[cmd.status] = statuses.get(cmd.status, 0) + 1
             unmet[k] = cmd.unmet
-            x = np.asarray(period(x, cmd.F, plant_masks[k].T)).ravel()
+            extra = () if currents is None else (currents[k],)
+            x = np.asarray(period(x, cmd.F, plant_masks[k].T, *extra)).ravel()
             F_cmd[k], tau[k] = cmd.F, cmd.tau
             if not np.all(np.isfinite(x)):
                 X[k + 1 :] = np.nan
@@ -359,103 +401,3 @@ class ClosedLoop:
                 break
             X[k + 1] = x
         return _Flight(X, F_cmd, tau, unmet, statuses)
-
-
-def simulate(
-    robot: Robot,
-    plan: Plan,
-    *,
-    faults: Any = None,
-    noise: Any = None,
-    model_error: float = 0.0,
-    seed: int = 0,
-    thrusters: str = "healey",
-    controller: str = "computed-torque",
-    allocation_backend: str = "osqp",
-    dt: float = 0.002,
-    control_dt: float = 0.01,
-    gains: Mapping | None = None,
-    duration: float | None = None,
-    dynamics_options: Mapping[str, bool] | None = None,
-    initial_state: Mapping[str, Any] | None = None,
-    replanning: ReplanPolicy | None = None,
-) -> Rollout:
-    """Simulate ``plan`` on ``robot`` in closed loop.
-
-    Parameters
-    ----------
-    robot
-        The robot the plan was made for (with the same actuator-limit overrides).
-    plan
-        The plan: joint references ``q, w, w_dot`` are tracked (linear interpolation).
-    faults
-        ``[(actuator, time_s), ...]``; default ``plan.faults``. Known to the controller
-        (the allocation zeroes failed actuators) and enforced in the plant.
-    noise
-        ``None``, ``"paper"`` (:data:`~planner.simulation.noise.PAPER_NOISE`) or
-        ``{channel: (mean, std)}`` with the channels of
-        :data:`~planner.simulation.noise.NOISE_CHANNELS` (units there), added to the
-        measured state at every control step.
-    model_error
-        Relative parameter error ``e`` of the plant in ``[0, 0.9]`` (0.1 = 10 %).
-    seed
-        Seeds the model error and the noise: same seed, same rollout.
-    thrusters
-        ``"healey"`` (default), ``"first-order"`` or ``"ideal"``.
-    controller
-        ``"computed-torque"`` (default: computed torque + allocation QP) or
-        ``"saturation"`` (the paper's dynamic-state-feedback law with the fault-saturation
-        matrix, eqs. 30-37; see :class:`planner.simulation.saturation.SaturationLaw`).
-    allocation_backend
-        :class:`problems.allocation.AllocationQP` backend (default ``"osqp"``).
-    dt, control_dt
-        Plant RK4 step and control period [s].
-    gains
-        ``{"k_p", "k_d", "k_i"}`` (computed torque) or ``{"k_1", "k_2", "k_3", "k_sat"}``
-        (saturation law; ``k_1 k_2 > k_3`` required, ``k_sat`` a scalar >= 0, 0 switches the
-        saturation weights off) as scalars or (6+n,) arrays; default
-        :func:`~planner.simulation.gains.default_gains`.
-    duration
-        Simulated time [s]; default the plan's duration (references held at the end).
-    dynamics_options
-        ``added_mass``, ``drag``, ``restoring`` switches for plant and controller.
-    initial_state
-        ``{"q": ..., "w": ...}`` of the plant; default the plan's start.
-    replanning
-        A :class:`~planner.simulation.replanning.ReplanPolicy`: the faults the plan does
-        not list are unforeseen, the controller learns of each after its detection delay,
-        asks for a re-plan from its measurement and switches when the answer arrives
-        (computed-torque controller only; see :mod:`planner.simulation.replanning`).
-        Default None: every fault known in advance (as without it before).
-
-    Returns
-    -------
-    Rollout
-        Time series and :func:`~planner.simulation.rollout.rollout_metrics`, plus
-        ``wall_time`` [s] of the loop, ``wall_time_ratio`` (wall / simulated time) and
-        ``build_time`` [s]. The saturation controller adds ``saturation_clip_time`` [s]
-        (time its ``F_d`` was clipped at the limit margin), ``saturation_weight_max``
-        (largest ``hbar_i`` of a healthy actuator) and ``jerk_unmet_max``
-        (``max |eta nu + gamma - v|`` [m/s^3, rad/s^3]; its ``allocation_unmet_max`` is
-        the same number, there being no QP).
-    """
-    loop = ClosedLoop(
-        robot,
-        model_error=model_error,
-        seed=seed,
-        thrusters=thrusters,
-        dt=dt,
-        control_dt=control_dt,
-        allocation_backend=allocation_backend,
-        controller=controller,
-        dynamics_options=dynamics_options,
-    )
-    return loop.run(
-        plan,
-        faults=faults,
-        noise=noise,
-        gains=gains,
-        duration=duration,
-        initial_state=initial_state,
-        replanning=replanning,
-    )
