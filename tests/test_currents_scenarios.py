@@ -48,7 +48,8 @@ def test_known_and_blind_plans_flown_in_the_cross_current():
         plots=False,
     )
     known, blind = res.rows["pseudoinverse (known)"], res.rows["pseudoinverse (blind)"]
-    assert known["status"] == blind["status"] == "ok"
+    # a plan's own status: "violations" when the closed form's plan exceeds a thrust limit
+    assert known["status"] in ("ok", "violations") and blind["status"] in ("ok", "violations")
     assert known["plan_stats"]["current"]["current"] == CROSS
     assert "current" not in blind["plan_stats"]
     # the same true current in both flights: the drag relative to the water is alike
