@@ -191,19 +191,21 @@ def resolve_closed_form(
     fns = resolution_functions(dyn, config)
     tf = _fine_grid(t, opts.substeps)
     n = len(tf)
+    def check_deadline(start: int) -> None:
+        if deadline is not None:
+            deadline.check(f"in the closed-form resolution at t = {tf[start]:.3f} s")
+
     U = np.zeros((padded_length(n, fns["block"].size2_in(1)), 7 + 3 * nb))
-    U[:n, 0:3] = reference.position(tf)
-    U[:n, 3:6] = reference.velocity(tf)
-    for b, band in enumerate(bands):
-        U[:n, 6 + 3 * b : 9 + 3 * b] = band.acceleration(tf)
+    curves = [reference.position, reference.velocity] + [b.acceleration for b in bands]
+    for start in range(0, n, _EVAL_CHUNK):  # the task's series on the fine grid, in chunks
+        check_deadline(start)
+        rows = slice(start, min(start + _EVAL_CHUNK, n))
+        for c, curve in enumerate(curves):
+            U[rows, 3 * c : 3 * c + 3] = curve(tf[rows])
     U[: n - 1, 6 + 3 * nb] = np.diff(tf)  # the last step (and the padding) does not move
     x0 = np.zeros(nd * (1 + nb))
     x0[:nd] = q0
     x0[nd : 2 * nd] = np.asarray(dyn.functions["velocity_transform"](q0)) @ w0  # q' = B w
-
-    def check_deadline(start: int) -> None:
-        if deadline is not None:
-            deadline.check(f"in the closed-form resolution at t = {tf[start]:.3f} s")
 
     def check_finite(start: int, X: np.ndarray) -> None:
         moved = X[: max(0, min(len(X), n - 1 - start)), :nd]  # steps that update q
@@ -258,6 +260,8 @@ def udmp_weights(
     return w1, w2, winv_all, modal
 
 
+#: Fine-grid points per evaluation of the task's series (a deadline check between them).
+_EVAL_CHUNK = 16384
 #: A resolution whose end-effector error exceeds this many times the task's size (plus
 #: 1 m) has diverged: it is not a plan.
 _DIVERGENCE_FACTOR = 10.0
