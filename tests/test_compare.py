@@ -175,7 +175,7 @@ def test_cli_no_sim(tmp_path, capsys):
 
 
 def test_compare_all_writes_the_reproduction_page(tmp_path):
-    """``uvms-plan compare --all`` on one scenario here (all of them take about a minute on
+    """``uvms-plan compare --all`` on one scenario here (all of them take about two minutes on
     2 cores: docs/paper-reproduction.md): one folder per scenario, the page with the
     claims table (statement, our figure, verdict, why) and the fair figures."""
     from planner.comparison.reproduction import PAGE, run_all
