@@ -122,6 +122,9 @@ def test_nlp_in_a_cross_current_keeps_the_reserve_and_never_rebuilds(paper_robot
         environment={"current": [0.2, -0.2, 0.0]},
     )
     assert other.stats["cache"] == "memory" and other.stats["status"] == "ok"
+    assert np.all(other.F <= 0.9 * limits[:, 1] + 1e-6)
+    assert np.all(other.F >= 0.9 * limits[:, 0] - 1e-6)
+    assert np.all(other.F[after][:, [0, 4]] == 0.0)
     print(
         f"NLP solve in 0.3 m/s: {p.stats['ipopt_time']:.2f} s ({p.stats['iterations']} it); "
         f"in [0.2, -0.2, 0]: {other.stats['ipopt_time']:.2f} s ({other.stats['iterations']} it)"

@@ -107,6 +107,9 @@ def test_a_plan_in_the_current_is_flown_in_it_as_well_as_in_still_water(paper_ro
     assert np.abs(ro_known.q - ro_known.q_ref).max() < TRACK_TOL_IDEAL
     np.testing.assert_allclose(ro_known.current, np.tile(CROSS, (len(ro_known.t) - 1, 1)))
     assert ro_known.settings["current"]["planned"] == CROSS.tolist()
+    # ballpark of the still-water plan flown in still water (measured: 1.03x)
+    ro_still = simulate(paper_robot, blind, thrusters="ideal")
+    assert ro_known.metrics["ee_error_rms"] < 1.5 * ro_still.metrics["ee_error_rms"]
     ro_blind = simulate(paper_robot, blind, thrusters="ideal", current=CROSS)
     assert np.abs(ro_blind.q - ro_blind.q_ref).max() > 5 * TRACK_TOL_IDEAL
     assert ro_blind.metrics["ee_error_rms"] > 10 * ro_known.metrics["ee_error_rms"]
@@ -145,3 +148,25 @@ def test_thrust_budget_metrics(paper_robot, plans):
     assert ro.metrics["thrust_use_mean"] == pytest.approx(share.mean(), rel=1e-12)
     assert 0.0 < ro.metrics["thrust_use_mean"] < 1.0
     assert ro.metrics["time_in_reserve"] == pytest.approx(np.sum(share > 0.9) * 0.01)
+
+
+def test_the_runs_disturbance_is_seeded_with_the_documented_defaults():
+    """``TrueCurrent.series``: one seed, one path (other seeds differ); the default process
+    (0.05 m/s, 60 s) has that stationary std and ``exp(-1)`` autocorrelation at 60 s lag,
+    about the mean current (its error drawn from the same seed)."""
+    t = np.arange(0.0, 24000.0, 1.0)  # 400 correlation times
+    run = lambda seed: TrueCurrent.of_run(  # noqa: E731
+        CROSS, error={"speed": 0.05, "direction_deg": 10.0}, disturbance={}, seed=seed
+    )
+    a, b, other = run(7), run(7), run(8)
+    assert a.disturbance == GaussMarkov(std=0.05, time_constant=60.0)
+    va = a.series(t)
+    np.testing.assert_array_equal(va, b.series(t))
+    assert not np.allclose(va, other.series(t))
+    d = va - a.mean.values[0]
+    assert np.all(d[:, 2] == 0.0)
+    for j in (0, 1):
+        assert np.std(d[:, j]) == pytest.approx(0.05, rel=0.1)
+        assert np.mean(d[:, j]) == pytest.approx(0.0, abs=0.01)
+        rho = np.corrcoef(d[:-60, j], d[60:, j])[0, 1]
+        assert rho == pytest.approx(math.exp(-1.0), abs=0.08)
