@@ -160,7 +160,7 @@ def replan(
     src = _source(previous, robot, task)
     t_now = _check_time(t_now, src)
     if state is None:
-        raise InvalidRequestError("state: the measured state {'q', 'w'} is required", "state")
+        raise InvalidRequestError("state: the measured state {'q', 'w'} is required", field="state")
     q0, w0 = resolve_start_state(src.robot, state)
     faults = src.robot.normalize_faults(faults)
     name = method or src.method
@@ -259,7 +259,7 @@ def _source(previous: Plan | TaskAnchor, robot: Robot | None, task: Any) -> _Sou
 def _origin(value: Any, field: str) -> np.ndarray:
     origin = np.asarray(value, dtype=float)
     if origin.shape != (3,) or not np.all(np.isfinite(origin)):
-        raise InvalidRequestError(f"{field}: must be a finite [x, y, z] position [m]", field)
+        raise InvalidRequestError(f"{field}: must be a finite [x, y, z] position [m]", field=field)
     return origin
 
 
@@ -267,7 +267,7 @@ def _check_time(t_now: Any, src: _Source) -> float:
     """``t_now`` as a float inside the task (and not before the previous plan)."""
     number = isinstance(t_now, int | float | np.number) and not isinstance(t_now, bool)
     if not number or not math.isfinite(float(t_now)):
-        raise InvalidRequestError(f"t_now: must be a finite time [s], got {t_now!r}", "t_now")
+        raise InvalidRequestError(f"t_now: must be a finite time [s], got {t_now!r}", field="t_now")
     t_now = float(t_now)
     start = 0.0 if src.plan is None else float(src.plan.t[0])
     end = float(src.task.duration) - MIN_REPLAN_SPAN

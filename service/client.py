@@ -344,10 +344,11 @@ class PlannerClient:
         allowed_planning_time
             Budget [s], as for :meth:`plan`.
         **fields
-            ``robot``, ``task``, ``method``, ``options``, ``actuator_limits``,
-            ``environment``: default those of the request ``from_id`` when this client
-            sent it (then the task origin of its reply goes along, for a cold re-plan),
-            else ``robot`` and ``task`` are required.
+            ``robot``, ``task``, ``method``, ``actuator_limits``, ``environment``: default
+            those of the request ``from_id`` when this client sent it (then the task
+            origin of its reply goes along, for a cold re-plan), else ``robot`` and
+            ``task`` are required; ``options``: default the held plan's (without its
+            horizon, see :func:`planner.replan`), or the method's defaults.
 
         Returns
         -------
@@ -363,7 +364,7 @@ class PlannerClient:
             )
         sent, origin = self._sent.get(from_id, (None, None))
         base = sent.to_wire() if sent is not None else {}
-        base = {k: v for k, v in base.items() if k in allowed}
+        base = {k: v for k, v in base.items() if k in allowed - {"options"}}
         body = {
             **base,
             **{k: v for k, v in fields.items() if v is not None},

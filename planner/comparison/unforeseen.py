@@ -46,7 +46,9 @@ def check_method(table: Mapping[str, Any], where: str) -> dict[str, Any]:
     out: dict[str, Any] = {}
     known = table.get("faults_known", True)
     if not isinstance(known, bool):
-        raise InvalidRequestError(f"{where}.faults_known: must be true or false", where)
+        raise InvalidRequestError(
+            f"{where}.faults_known: must be true or false", field=f"{where}.faults_known"
+        )
     rp = table.get("replan", False)
     if isinstance(rp, Mapping):
         unknown = sorted(set(rp) - _POLICY_KEYS)
@@ -57,10 +59,13 @@ def check_method(table: Mapping[str, Any], where: str) -> dict[str, Any]:
             )
         ReplanPolicy(**rp)  # the policy's own checks
     elif not isinstance(rp, bool):
-        raise InvalidRequestError(f"{where}.replan: must be true, false or a table", where)
+        raise InvalidRequestError(
+            f"{where}.replan: must be true, false or a table", field=f"{where}.replan"
+        )
     if known and rp is not False:
         raise InvalidRequestError(
-            f"{where}.replan: needs faults_known = false (the plan knows its faults)", where
+            f"{where}.replan: needs faults_known = false (the plan knows its faults)",
+            field=f"{where}.replan",
         )
     if "faults_known" in table:
         out["faults_known"] = known

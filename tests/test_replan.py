@@ -1,0 +1,199 @@
+"""``planner.replan`` (issue 14 item 1): the rest of a task from a measured state, with
+faults the first plan was not told of.
+
+The first plan is a ``udmp-nlp`` plan of the ramped square without faults at
+``N = 50`` (0.25 s steps, a few seconds); the re-plans start at 6.2 s from its state
+perturbed by 2 cm, 5 cm/s and 1 deg (the benchmark's perturbation), with T1 and T5
+failed at 6 s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import planner
+from models.errors import InvalidRequestError, PlanFileError
+from planner.methods._nlp_replan import HORIZON_CLASSES, horizon_intervals
+from planner.simulation.references import interp_columns
+
+TASK = {"name": "square", "params": {"ramp": True}}
+FAULTS = [("T1", 6.0), ("T5", 6.0)]
+T_NOW = 6.2
+
+
+def _state_at(plan: planner.Plan, t: float, seed: int = 0) -> dict[str, np.ndarray]:
+    """The plan's state at ``t`` perturbed by 2 cm, 5 cm/s and 1 deg (seeded directions)."""
+    rng = np.random.default_rng(seed)
+    q = interp_columns(plan.t, plan.q, np.array([t]))[0]
+    w = interp_columns(plan.t, plan.w, np.array([t]))[0]
+    units = rng.normal(size=(3, 3))
+    units /= np.linalg.norm(units, axis=1, keepdims=True)
+    q[:3] += 0.02 * units[0]
+    w[:3] += 0.05 * units[1]
+    q[3:6] += math.radians(1.0) * units[2]
+    return {"q": q, "w": w}
+
+
+@pytest.fixture(scope="module")
+def first(paper_robot, paper_dyn):
+    """The plan made without the faults."""
+    return planner.plan(
+        paper_robot, TASK, method="udmp-nlp", options={"intervals": 50}, dynamics=paper_dyn
+    )
+
+
+@pytest.fixture(scope="module")
+def state(first):
+    return _state_at(first, T_NOW)
+
+
+@pytest.fixture(scope="module")
+def replanned(first, state, paper_dyn):
+    return planner.replan(first, T_NOW, state, faults=FAULTS, dynamics=paper_dyn)
+
+
+def test_the_first_plan_records_its_task(first):
+    assert first.task_spec["name"] == "square" and first.task_spec["params"]["ramp"] is True
+    # a plan from the task's start: its task is placed at the end-effector's start
+    np.testing.assert_allclose(first.task_origin, first.ee_ref[0], atol=1e-12)
+
+
+def test_the_replan_starts_at_t_now_from_the_given_state(replanned, state, first):
+    assert replanned.t[0] == T_NOW and replanned.t[-1] == pytest.approx(first.t[-1])
+    np.testing.assert_allclose(replanned.q[0], state["q"], atol=1e-9)
+    np.testing.assert_allclose(replanned.w[0], state["w"], atol=1e-9)
+    info = replanned.stats["replan"]
+    assert info["previous"] == "plan" and info["warm_start"] == "primal"
+    assert info["t"] == T_NOW and info["start_error"] > 0.01  # 2 cm and 1 deg off
+    # 6.3 s left at the first plan's 0.25 s: the length class of 25 intervals
+    assert info["intervals"] == 25 == len(replanned.t) - 1
+
+
+def test_the_replan_keeps_the_task_where_the_first_plan_put_it(replanned, first):
+    np.testing.assert_allclose(replanned.task_origin, first.task_origin)
+    # same task, same place: the references agree wherever both are defined
+    ref = interp_columns(first.t, first.ee_ref, replanned.t)
+    assert np.abs(replanned.ee_ref - ref).max() < 0.02  # linear interpolation on 0.25 s
+    np.testing.assert_allclose(replanned.ee_ref[-1], first.ee_ref[-1], atol=1e-12)
+
+
+def test_failed_thrusters_are_zero_and_the_others_keep_their_reserve(replanned, paper_robot):
+    F = replanned.F
+    assert np.abs(F[:, [0, 4]]).max() <= 1e-6  # failed before t_now: zero throughout
+    lim = np.abs(np.asarray(paper_robot.actuator_limits)).max(axis=1)
+    assert np.all(np.abs(F) <= 0.9 * lim + 1e-6)  # 10 % reserve
+    assert replanned.stats["status"] == "ok" and replanned.stats["feasible"]
+    assert replanned.stats["violations"] == []
+    assert replanned.metrics["min_clearance"] >= -1e-6  # the arm clear of the hull
+
+
+def test_the_replan_rejoins_the_task_within_the_catch_up_window(replanned):
+    cu = replanned.stats["catch_up"]
+    assert cu["start_error"] > 0.01 and cu["window"] >= 1.0
+    err = np.linalg.norm(replanned.ee - replanned.ee_ref, axis=1)
+    s = np.clip(1.0 - (replanned.t - T_NOW) / cu["window"], 0.0, None)
+    band = 1e-3 + (cu["start_error"] + cu["velocity_mismatch"] * cu["window"]) * s**2
+    assert np.all(err <= band + 1e-6)
+    after = replanned.t - T_NOW >= cu["window"]
+    assert after.any() and err[after].max() <= 1e-3 + 1e-6  # well inside the 5 mm goal
+
+
+def test_the_heading_band_stays_where_the_first_plan_put_it(replanned, first):
+    yaw0 = first.q[0, 5]
+    assert replanned.stats["replan"]["heading"] == yaw0
+    assert replanned.options["heading_center"] == yaw0
+    assert np.all(np.abs(replanned.q[:, 5] - yaw0) <= math.radians(45.0) + 1e-6)
+
+
+def test_a_later_replan_reuses_the_same_build(first, paper_dyn):
+    """At 7 s, 5.5 s are left: 22 steps of 0.25 s, the class of 25 again (no rebuild)."""
+    again = planner.replan(first, 7.0, _state_at(first, 7.0, 1), faults=FAULTS, dynamics=paper_dyn)
+    assert again.stats["replan"]["intervals"] == 25 and again.stats["cache"] == "memory"
+    assert again.stats["status"] == "ok"
+
+
+def test_horizon_classes_are_nearest_in_ratio():
+    for span, step in ((6.5, 12.5 / 200), (8.5, 12.5 / 200), (4.5, 12.5 / 200)):
+        wanted = span / step
+        n = horizon_intervals(span, step)
+        assert n in HORIZON_CLASSES
+        assert all(abs(math.log(n / wanted)) <= abs(math.log(c / wanted)) for c in HORIZON_CLASSES)
+    assert {horizon_intervals(12.5 - t, 12.5 / 200) for t in (4.0, 6.0, 8.0)} == {100}
+
+
+def test_a_replan_of_the_replan_keeps_the_origin_and_heading(replanned, paper_dyn, first):
+    later = _state_at(replanned, 9.0, 2)
+    third = planner.replan(replanned, 9.0, later, faults=FAULTS, dynamics=paper_dyn)
+    np.testing.assert_allclose(third.task_origin, first.task_origin)
+    assert third.stats["replan"]["heading"] == first.q[0, 5]
+    assert third.stats["status"] == "ok"
+    np.testing.assert_allclose(third.q[0], later["q"], atol=1e-9)
+
+
+def test_without_a_plan_a_task_anchor_replans_cold(first, state, paper_dyn, paper_robot):
+    anchor = planner.TaskAnchor(
+        paper_robot, first.task_spec, first.task_origin, method="udmp-nlp", heading=0.0
+    )
+    cold = planner.replan(anchor, T_NOW, state, faults=FAULTS, dynamics=paper_dyn)
+    info = cold.stats["replan"]
+    assert info["previous"] == "anchor" and info["warm_start"] == "none"
+    np.testing.assert_allclose(cold.q[0], state["q"], atol=1e-9)
+    assert np.abs(cold.F[:, [0, 4]]).max() <= 1e-6 and cold.stats["status"] == "ok"
+
+
+@pytest.mark.parametrize("method", ["udmp-closed-form", "pseudoinverse"])
+def test_the_closed_forms_replan_from_any_state(method, paper_robot, paper_dyn):
+    base = planner.plan(paper_robot, TASK, method=method, dynamics=paper_dyn)
+    state = _state_at(base, T_NOW)
+    new = planner.replan(base, T_NOW, state, faults=FAULTS, dynamics=paper_dyn)
+    assert new.method == method and new.t[0] == T_NOW
+    np.testing.assert_allclose(new.q[0], state["q"], atol=1e-9)
+    assert np.abs(new.F[:, [0, 4]]).max() == 0.0  # the fault-aware allocation
+    if method == "udmp-closed-form":
+        # its closed-loop IK (e'' + 10 e' + 25 e = 0: e^-5t) takes the start error out:
+        # 2 s later only the method's own residual of a few mm is left
+        err = np.linalg.norm(new.ee - new.ee_ref, axis=1)
+        assert err[0] > 0.03 and err[new.t > T_NOW + 2.0].max() < 0.25 * err[0]
+
+
+def test_plan_files_keep_the_task(first, tmp_path):
+    path = tmp_path / "p.npz"
+    first.save(path)
+    back = planner.Plan.load(path)
+    assert back.task_spec == first.task_spec
+    np.testing.assert_allclose(back.task_origin, first.task_origin)
+
+
+def test_a_bad_task_origin_in_a_plan_file_is_refused(first, tmp_path):
+    import json
+
+    path = tmp_path / "bad.npz"
+    arrays = {k: getattr(first, k) for k in ("t", "q", "w", "w_dot", "F", "ee", "ee_ref")}
+    meta = {**first.meta(), "task_origin": [1.0, "x", 2.0]}
+    np.savez(path, meta=np.array(json.dumps(meta, default=float)), **arrays)
+    with pytest.raises(PlanFileError) as err:
+        planner.Plan.load(path)
+    assert err.value.field == "meta.task_origin"
+
+
+@pytest.mark.parametrize(
+    ("t_now", "field"),
+    [(12.45, "t_now"), (-1.0, "t_now"), (float("nan"), "t_now"), (6.2, "state")],
+)
+def test_bad_replans_name_their_argument(first, state, t_now, field, paper_dyn):
+    given = None if field == "state" else state
+    with pytest.raises(InvalidRequestError) as err:
+        planner.replan(first, t_now, given, dynamics=paper_dyn)
+    assert err.value.field == field
+
+
+def test_a_plan_that_does_not_record_its_task_is_refused(first, state):
+    from dataclasses import replace
+
+    old = replace(first, task_spec={}, task_origin=None)
+    with pytest.raises(InvalidRequestError) as err:
+        planner.replan(old, T_NOW, state)
+    assert err.value.field == "previous" and "TaskAnchor" in err.value.message
