@@ -30,6 +30,7 @@ from planner.cli._args import (
 )
 from planner.methods import method_names
 from service import wire
+from service.plan_store import DEFAULT_MAX_BYTES, DEFAULT_MAX_PLANS
 from service.server import DEFAULT_PREFIX, PlannerServer
 from service.zconfig import DEFAULT_ENDPOINT
 
@@ -101,6 +102,20 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
         help="time budget [s] of requests without allowed_planning_time",
     )
     parser.add_argument(
+        "--plan-store-size",
+        type=int,
+        default=DEFAULT_MAX_PLANS,
+        metavar="N",
+        help=f"plans kept for re-plans (replan.from; default {DEFAULT_MAX_PLANS}, 0: none)",
+    )
+    parser.add_argument(
+        "--plan-store-mb",
+        type=float,
+        default=DEFAULT_MAX_BYTES / 2**20,
+        metavar="MIB",
+        help=f"memory [MiB] of the plans kept (default {DEFAULT_MAX_BYTES >> 20})",
+    )
+    parser.add_argument(
         "--robot",
         action="append",
         dest="robots",
@@ -133,6 +148,8 @@ def run_serve(args: argparse.Namespace, stop: threading.Event | None = None) -> 
             shutdown_grace=args.shutdown_grace,
             robots=args.robots,
             default_planning_time=args.default_planning_time,
+            plan_store_size=args.plan_store_size,
+            plan_store_mb=args.plan_store_mb,
         )
         server.start()
     except UVMSPlannerError as exc:

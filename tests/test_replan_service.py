@@ -9,6 +9,7 @@ when it does not (a store of size 0; the client sends the origin of the plan it 
 from __future__ import annotations
 
 import json
+from argparse import ArgumentParser
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from test_service import LIGHT, running_server
 import planner
 from models.errors import InvalidRequestError
 from service import PlannerClient
+from service.cli import add_request_arguments, run_request
 from service.plan_store import PlanStore, StoredPlan, replan_source
 
 ROBOT = "paper-uvms"
@@ -32,7 +34,7 @@ def pooled():
     """A process pool of two workers: the plan is held by the server, not the worker."""
     with running_server(workers=2, warm=False) as (server, endpoint):
         with PlannerClient(endpoint, timeout=30.0) as client:
-            yield server, client
+            yield server, client, endpoint
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +56,7 @@ def _same(got: planner.Plan, want: planner.Plan) -> None:
 
 
 def test_a_held_plan_is_replanned_from_as_here(pooled, local, paper_dyn):
-    server, client = pooled
+    server, client, _ = pooled
     first = client.plan_reply(
         planner.requests.PlanRequest(robot=ROBOT, task=TASK, method="udmp-closed-form", id="p1")
     )
@@ -86,6 +88,20 @@ def test_without_the_plan_the_service_replans_cold_from_the_origin(forgetful, lo
     _same(reply.plan, planner.replan(anchor, T_NOW, state, faults=FAULTS))
 
 
+def test_uvms_plan_request_replans_from_an_id(pooled, local, paper_dyn, tmp_path):
+    _, client, endpoint = pooled
+    client.plan(ROBOT, TASK, "udmp-closed-form", id="c1")
+    state = _state_at(local, T_NOW)
+    out = tmp_path / "re.npz"
+    argv = ["--connect", endpoint, "--task", "square", "--task-params", '{"ramp": true}']
+    argv += ["--replan-from", "c1", "--t", str(T_NOW), "--fault", "T1@6", "--fault", "T5@6"]
+    argv += ["--start-state", json.dumps({k: v.tolist() for k, v in state.items()})]
+    argv += ["--out", str(out), "--timeout", "20"]
+    assert run_request(add_request_arguments(ArgumentParser()).parse_args(argv)) == 0
+    want = planner.replan(local, T_NOW, state, faults=FAULTS, dynamics=paper_dyn)
+    _same(planner.Plan.load(out), want)
+
+
 def test_an_unknown_id_without_origin_places_the_task_through_the_measured_end_effector(
     forgetful, local, paper_dyn
 ):
@@ -98,7 +114,7 @@ def test_an_unknown_id_without_origin_places_the_task_through_the_measured_end_e
 
 
 def test_a_replan_naming_a_plan_of_another_task_is_refused(pooled, local):
-    _, client = pooled
+    _, client, _ = pooled
     client.plan(ROBOT, TASK, "udmp-closed-form", id="p2")
     other = {"name": "square", "params": {"ramp": True, "harmonics": 5}}
     with pytest.raises(InvalidRequestError) as err:
@@ -108,7 +124,7 @@ def test_a_replan_naming_a_plan_of_another_task_is_refused(pooled, local):
 
 @pytest.mark.parametrize("t", [12.5, -1.0])
 def test_a_replan_time_outside_the_task_names_replan_t(pooled, local, t):
-    _, client = pooled
+    _, client, _ = pooled
     client.plan(ROBOT, TASK, "udmp-closed-form", id="p3")
     with pytest.raises(InvalidRequestError) as err:
         client.replan("p3", t, _state_at(local, T_NOW), FAULTS)

@@ -242,8 +242,8 @@ class Replan(Declared):
     (with the request's ``faults``: the whole fault set now known).
 
     The service keeps the last plans it sent, by request id, and warm-starts from the one
-    named; when it no longer holds it the plan is solved cold (``stats.replan.previous``
-    is ``"not held"``) with the task placed at ``origin``, or, without ``origin``, so that
+    named; when it no longer holds it the plan is solved cold (``stats.replan.held`` is
+    false) with the task placed at ``origin``, or, without ``origin``, so that
     it passes through the measured end-effector position at ``t``.
     """
 
