@@ -8,7 +8,8 @@ at 6 s, and two closed-loop rollouts (computed torque with the paper's noise and
 error; the saturation law, 3 s). ``tests/test_currents_still_water.py`` recomputes them
 with the present code, without a current and with ``current = [0, 0, 0]``, and compares
 them exactly. The file in ``tests/data`` was written by the code before currents existed
-(commit 0f22569)::
+(the integrated tree of issues 11-14 and 16-17 without the currents: i13 with the
+chunked series evaluation, frozen when issue 15 was merged; first frozen at 0f22569)::
 
     python benchmarks/still_water.py --freeze tests/data/still_water_reference.npz
 
