@@ -191,6 +191,7 @@ def resolve_closed_form(
     fns = resolution_functions(dyn, config)
     tf = _fine_grid(t, opts.substeps)
     n = len(tf)
+
     def check_deadline(start: int) -> None:
         if deadline is not None:
             deadline.check(f"in the closed-form resolution at t = {tf[start]:.3f} s")
