@@ -6,8 +6,8 @@ closed-loop rollouts against numbers frozen by the code before currents existed.
 currents, re-frozen when they were merged: the ODIN preset's buoyancy and the closed
 forms' defaults changed with issue 13; first frozen at 0f22569); the present code
 recomputes the same numbers without a current and with ``current = [0, 0, 0]``. The
-comparison is exact when the closed forms and the NLP run as compiled code (as when the file was written; the
-interpreted fallback rounds differently, then 1e-9 relative).
+comparison is exact when the closed forms and the NLP run as compiled code (as when the
+file was written; the interpreted fallback rounds differently, then 1e-9 relative).
 """
 
 from __future__ import annotations
