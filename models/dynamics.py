@@ -63,7 +63,12 @@ from models.spatial import (
     spatial_inertia,
 )
 
-__all__ = ["CURRENT_FUNCTIONS", "Dynamics", "euler_rates_matrix", "spatial_inertia"]
+__all__ = [
+    "CURRENT_FUNCTIONS",
+    "Dynamics",
+    "euler_rates_matrix",
+    "spatial_inertia",
+]
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from models.dynamics import Dynamics
+from models.dynamics_cache import shared_dynamics
 from models.errors import InvalidRequestError
 from models.robot import Robot
 from models.robot_file import load_robot
@@ -100,7 +101,8 @@ def plan(
     time_budget
         Wall-time budget [s]; :class:`models.errors.PlanningTimeout` past it.
     dynamics
-        A prebuilt :class:`models.Dynamics` for this robot (saves the build).
+        A prebuilt :class:`models.Dynamics` for this robot (default:
+        :func:`models.dynamics_cache.shared_dynamics`, built once per description).
     environment
         Seabed, obstacles, clearance and current (:class:`planner.requests.Environment` or
         its dict: ``{"seabed": {"depth": 8.0}, "obstacles": [{"sphere": {"center": [...],
@@ -132,7 +134,7 @@ def plan(
     env = Environment.parse(environment, "environment")
     faults = robot.normalize_faults(faults)
     q0, w0 = resolve_start_state(robot, start_state)
-    dyn = dynamics if dynamics is not None else Dynamics(robot)
+    dyn = dynamics if dynamics is not None else shared_dynamics(robot)
     anchored = task.anchored(np.asarray(dyn.ee_position(q0)).ravel())
     t = anchored.time_grid()
     if anchored.duration < 0.1 or len(t) < 3:

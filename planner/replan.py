@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from models.dynamics import Dynamics
+from models.dynamics_cache import shared_dynamics
 from models.errors import InvalidRequestError
 from models.robot import Robot
 from models.robot_file import load_robot
@@ -175,7 +176,7 @@ def replan(
     warm = src.plan is not None
     tuned = chosen.replan_options(opts, span=span, step=src.step, heading=heading, warm=warm)
     env = Environment.parse(src.environment if environment is None else environment, "environment")
-    dyn = dynamics if dynamics is not None else Dynamics(src.robot)
+    dyn = dynamics if dynamics is not None else shared_dynamics(src.robot)
     ctx = PlanningContext(
         src.robot,
         dyn,
@@ -320,7 +321,7 @@ def replan_request(
     if request.actuator_limits is not None:
         bot = bot.with_actuator_limits(request.actuator_limits)
     loaded = task if task is not None else load_task(request.task.to_spec())
-    dyn = dynamics if dynamics is not None else Dynamics(bot)
+    dyn = dynamics if dynamics is not None else shared_dynamics(bot)
     source: Plan | TaskAnchor = (
         previous if previous is not None else _anchor(request, bot, dyn, loaded)
     )

@@ -247,3 +247,20 @@ def test_numpy_methods_validate_inputs(paper_dyn):
         paper_dyn.mass_matrix(np.zeros(3))
     with pytest.raises(models.InvalidRequestError, match="NaN"):
         paper_dyn.bias(np.full(9, np.nan), np.zeros(9))
+
+
+def test_shared_dynamics_is_one_object_per_description(paper_robot):
+    """``planner.plan`` without ``dynamics`` re-uses one build per robot description (any
+    number changed, limits included, is another description); the cache is bounded."""
+    from models.dynamics_cache import _SHARED_SIZE, _shared, shared_dynamics
+
+    first = shared_dynamics(paper_robot)
+    assert shared_dynamics(paper_robot) is first
+    limits = {paper_robot.actuator_names[0]: [-10.0, 10.0]}
+    other = shared_dynamics(paper_robot.with_actuator_limits(limits))
+    assert other is not first
+    for k in range(_SHARED_SIZE + 2):
+        shared_dynamics(
+            paper_robot.with_actuator_limits({paper_robot.actuator_names[0]: [-1.0 - k, 1.0]})
+        )
+    assert len(_shared) == _SHARED_SIZE
