@@ -326,6 +326,7 @@ class PlannerClient:
         *,
         id: str | None = None,
         allowed_planning_time: float | None = None,
+        origin: ArrayLike | None = None,
         **fields: Any,
     ) -> wire.PlanReply:
         """Re-plan the rest of the task of the plan requested as ``from_id``, from the
@@ -348,6 +349,11 @@ class PlannerClient:
             This request's id (to re-plan from it in turn).
         allowed_planning_time
             Budget [s], as for :meth:`plan`.
+        origin
+            ``[x, y, z]`` NED [m] where the task was placed (``replan.origin``, used when
+            the service no longer holds the plan); default the origin of the reply to
+            ``from_id`` when this client sent that request, else none (the service then
+            places the task through the measured end-effector position at ``t``).
         **fields
             ``robot``, ``task``, ``method``, ``actuator_limits``, ``environment``: default
             those of the request ``from_id`` when this client sent it (then the task
@@ -367,7 +373,11 @@ class PlannerClient:
                 f"replan: unknown argument {unknown[0]!r}; allowed: {sorted(allowed)}",
                 field=unknown[0],
             )
-        sent, origin = self._sent.get(from_id, (None, None))
+        sent, sent_origin = self._sent.get(from_id, (None, None))
+        if origin is None:
+            origin = sent_origin
+        elif not isinstance(origin, list):
+            origin = np.asarray(origin, dtype=float).tolist()
         base = sent.to_wire() if sent is not None else {}
         base = {k: v for k, v in base.items() if k in allowed - {"options"}}
         body = {
@@ -375,7 +385,11 @@ class PlannerClient:
             **{k: v for k, v in fields.items() if v is not None},
             "start_state": dict(start_state),
             "faults": _faults(faults),
-            "replan": {"from": from_id, "t": t, **({"origin": origin} if origin else {})},
+            "replan": {
+                "from": from_id,
+                "t": t,
+                **({"origin": origin} if origin is not None else {}),
+            },
             "allowed_planning_time": (
                 allowed_planning_time
                 if allowed_planning_time is not None

@@ -113,6 +113,20 @@ def test_an_unknown_id_without_origin_places_the_task_through_the_measured_end_e
     np.testing.assert_allclose(reply.plan.ee_ref[0], ee0, atol=1e-9)  # start error 0 there
 
 
+def test_a_client_that_did_not_send_the_plan_gives_its_origin(forgetful, local, paper_robot):
+    """Another process's plan (the mission software restarted): the origin is an argument."""
+    _, client = forgetful
+    state = _state_at(local, T_NOW)
+    reply = client.replan(
+        "sent-elsewhere", T_NOW, state, FAULTS, robot=ROBOT, task=TASK, origin=local.task_origin
+    )
+    info = reply.plan.stats["replan"]
+    assert info["held"] is False and info["previous"] == "anchor"
+    np.testing.assert_allclose(info["origin"], local.task_origin)
+    anchor = planner.TaskAnchor(paper_robot, TASK, local.task_origin, heading=local.q[0, 5])
+    _same(reply.plan, planner.replan(anchor, T_NOW, state, faults=FAULTS))
+
+
 def test_a_replan_naming_a_plan_of_another_task_is_refused(pooled, local):
     _, client, _ = pooled
     client.plan(ROBOT, TASK, "udmp-closed-form", id="p2")
