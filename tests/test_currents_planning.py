@@ -165,3 +165,25 @@ def test_a_batch_sweep_carries_the_environment_to_every_job():
         }
     )
     assert len(jobs) == 2 and all(j["environment"] == {"current": CROSS} for j in jobs)
+
+
+@pytest.mark.parametrize(
+    "faults, environment, field",
+    [
+        (FAULTS, {"current": [2.0, 0, 0]}, "environment.current"),
+        ([("T2", 0.0), ("T4", 0.0)], None, "faults"),
+    ],
+)
+def test_the_nlp_refuses_before_it_builds(paper_robot, monkeypatch, faults, environment, field):
+    """A current the healthy thrusters cannot hold, or faults that leave a direction
+    without authority, are refused before any NLP build (a cache miss compiles for
+    seconds: a request that cannot be planned must not pay for one)."""
+    from problems.trajectory import TrajectoryNLP
+
+    def no_build(*args, **kwargs):
+        raise AssertionError("the NLP was built for a request it refuses")
+
+    monkeypatch.setattr(TrajectoryNLP, "build", no_build)
+    with pytest.raises(InfeasibleProblemError) as info:
+        planner.plan(paper_robot, RAMPED, method="udmp-nlp", faults=faults, environment=environment)
+    assert info.value.field.startswith(field)

@@ -68,7 +68,9 @@ class UDMPNLP(PlanningMethod):
         return options.parse({**changes, **given}, "options")  # what was given wins
 
     def plan(self, ctx: PlanningContext, options: NLPMethodOptions) -> MethodResult:
+        from problems.allocation.holding import check_current_authority
         from problems.trajectory import TrajectoryNLP, interval_masks
+        from problems.trajectory.diagnosis import check_authority
 
         robot, task = ctx.robot, ctx.task
         N = options.intervals or min(100, len(ctx.t) - 1)
@@ -90,6 +92,19 @@ class UDMPNLP(PlanningMethod):
             guesser = _GUESSES[options.initial_guess]
             grid = ctx.on_grid(t, _on_grid(task, t, N))
             warm = guesser.plan(grid, guesser.options(None))
+        # What needs no NLP is refused before its build (a cache miss compiles for seconds).
+        check_authority(robot, masks, t)
+        if ctx.environment.current_ned is not None and np.any(ctx.environment.current_ned):
+            check_current_authority(
+                ctx.dynamics,
+                ctx.q0,
+                ctx.environment.current_ned,
+                masks,
+                t,
+                robot.actuator_limits,
+                options.thrust_reserve,
+                options.heading_band,
+            )
         nlp = TrajectoryNLP.build(robot, N, _build_options(options.build, ctx.environment))
         ctx.deadline.check(f"before the NLP solve (build {nlp.build_time:.3g} s)")
         try:
