@@ -9,13 +9,12 @@ of :class:`models.geometry.CollisionModel` at many points per link.
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from models.build_cache import BuildCache
 from models.geometry import CollisionModel, EnvironmentLayout
 from models.robot import Robot
 from planner.requests.environment import Environment
@@ -34,8 +33,7 @@ CHECK_SAMPLES = 21
 #: Checking models kept in memory (one per robot geometry and obstacle layout).
 _MODEL_CACHE_SIZE = 32
 
-_models: OrderedDict[tuple[Any, ...], CollisionModel] = OrderedDict()
-_models_lock = threading.Lock()
+_models: BuildCache[CollisionModel] = BuildCache(_MODEL_CACHE_SIZE)
 
 
 def checking_model(robot: Robot, layout: EnvironmentLayout, seabed: bool) -> CollisionModel:
@@ -44,19 +42,12 @@ def checking_model(robot: Robot, layout: EnvironmentLayout, seabed: bool) -> Col
     a plan ~10 ms)."""
     names = (robot.name, tuple(j.name for j in robot.joints))  # they label the pairs
     key = (robot.fingerprint(actuator_limits=False), names, layout, seabed)
-    with _models_lock:
-        model = _models.get(key)
-        if model is not None:
-            _models.move_to_end(key)
-            return model
-    model = CollisionModel(
-        robot, samples=2, layout=layout, fine_samples=CHECK_SAMPLES, seabed=seabed
+    return _models.get(
+        key,
+        lambda: CollisionModel(
+            robot, samples=2, layout=layout, fine_samples=CHECK_SAMPLES, seabed=seabed
+        ),
     )
-    with _models_lock:
-        _models[key] = model
-        while len(_models) > _MODEL_CACHE_SIZE:
-            _models.popitem(last=False)
-    return model
 
 
 def _thrust(robot: Robot, t: np.ndarray, F: np.ndarray) -> list[dict[str, Any]]:
