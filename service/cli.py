@@ -263,7 +263,7 @@ def _replan_fields(args: argparse.Namespace) -> dict:
 
 def run_request(args: argparse.Namespace) -> int:
     """Ask the service for one plan; print a JSON summary; save it with ``--out``."""
-    from service.client import REPLY_MARGIN, PlannerClient
+    from service.client import PlannerClient, request_faults
 
     try:
         task = task_spec(args.task, args.task_params)
@@ -286,10 +286,9 @@ def run_request(args: argparse.Namespace) -> int:
                 "robot": args.robot,
                 "task": task,
                 "method": args.method,
-                "faults": [{"actuator": a, "time": t} for a, t in faults],
+                "faults": request_faults(faults),
                 "options": options,
-                "allowed_planning_time": args.allowed_planning_time
-                or max(args.timeout - REPLY_MARGIN, 0.5 * args.timeout),
+                "allowed_planning_time": args.allowed_planning_time or client.default_budget(),
                 "id": args.id,
                 "environment": environment,
                 **extra,

@@ -49,7 +49,7 @@ from service.errors import (
 from service.server import DEFAULT_PREFIX
 from service.zconfig import ConfigLike, client_config
 
-__all__ = ["PlannerClient"]
+__all__ = ["PlannerClient", "request_faults"]
 
 log = logging.getLogger(__name__)
 
@@ -63,7 +63,7 @@ _BLOCK = zenoh.CongestionControl.BLOCK
 _ZID = re.compile(r"[0-9a-f]{1,32}")
 
 
-def _faults(faults: Sequence[Any] | None) -> list[dict[str, Any]]:
+def request_faults(faults: Sequence[Any] | None) -> list[dict[str, Any]]:
     """``[(actuator, time), ...]`` or ``[{"actuator", "time"}, ...]`` as request faults."""
     out = []
     for item in faults or ():
@@ -162,6 +162,11 @@ class PlannerClient:
         self.close()
 
     # ----------------------------------------------------------------- raw queries
+    def default_budget(self) -> float:
+        """The ``allowed_planning_time`` [s] sent when none is given: what this client's
+        timeout leaves after the reply margin (at least half the timeout)."""
+        return max(self.timeout - REPLY_MARGIN, 0.5 * self.timeout)
+
     def request(self, kind: str, body: bytes | None = None, timeout: float | None = None) -> bytes:
         """Send one query to ``<prefix>/<kind>`` and return the reply body.
 
@@ -289,14 +294,14 @@ class PlannerClient:
             "method": method,
             "id": id,
             "start_state": dict(start_state) if start_state is not None else None,
-            "faults": _faults(faults),
+            "faults": request_faults(faults),
             "actuator_limits": actuator_limits,
             "options": dict(options) if options is not None else None,
             "environment": dict(environment) if environment is not None else None,
             "allowed_planning_time": (
                 allowed_planning_time
                 if allowed_planning_time is not None
-                else max(self.timeout - REPLY_MARGIN, 0.5 * self.timeout)
+                else self.default_budget()
             ),
         }
         request = wire.PlanRequest(**{k: v for k, v in fields.items() if v is not None})
@@ -384,7 +389,7 @@ class PlannerClient:
             **base,
             **{k: v for k, v in fields.items() if v is not None},
             "start_state": dict(start_state),
-            "faults": _faults(faults),
+            "faults": request_faults(faults),
             "replan": {
                 "from": from_id,
                 "t": t,
@@ -393,7 +398,7 @@ class PlannerClient:
             "allowed_planning_time": (
                 allowed_planning_time
                 if allowed_planning_time is not None
-                else max(self.timeout - REPLY_MARGIN, 0.5 * self.timeout)
+                else self.default_budget()
             ),
         }
         if id is not None:
@@ -427,7 +432,7 @@ class PlannerClient:
                 "w": np.asarray(w, dtype=np.float64),
                 "w_dot": np.asarray(w_dot, dtype=np.float64),
             },
-            faults=_faults(faults),
+            faults=request_faults(faults),
             actuator_limits=actuator_limits,
             id=id,
         )

@@ -337,7 +337,7 @@ class RequestProcessor:
         opts = method.options(req.options)
         span = duration if req.replan is None else max(duration - req.replan.t, 0.0)
         cost = method.cost(robot, span, dt, opts)
-        self._refuse_unaffordable(cost, duration, dt, budget, received)
+        self._refuse_unaffordable(cost, span, dt, budget, received)
         reserve = cost.reserve  # kept back from the method's deadline (module notes)
         dynamics = self.dynamics(req.robot)
         serialize = self.serialize_gil_bound and method.holds_gil
@@ -388,9 +388,10 @@ class RequestProcessor:
 
     @staticmethod
     def _refuse_unaffordable(
-        cost: CostEstimate, duration: float, dt: float, budget: float, received: float
+        cost: CostEstimate, span: float, dt: float, budget: float, received: float
     ) -> None:
-        """Refuse a request that cannot be planned in the time left.
+        """Refuse a request that cannot be planned in the time left (``span`` [s]: the
+        time the plan covers, the rest of the task for a re-plan).
 
         Raises
         ------
@@ -400,8 +401,8 @@ class RequestProcessor:
         left = budget - (time.monotonic() - received)
         if cost.least > left:
             raise PlanningTimeout(
-                f"refused: this plan takes at least {fmt(cost.least)} s (task duration "
-                f"{fmt(duration)} s on a grid of dt {fmt(dt)} s: {fmt(duration / dt)} "
+                f"refused: this plan takes at least {fmt(cost.least)} s ({fmt(span)} s of "
+                f"task on a grid of dt {fmt(dt)} s: {fmt(span / dt)} "
                 f"intervals), more than the {fmt(max(left, 0.0))} s left of "
                 f"allowed_planning_time = {fmt(budget)} s; raise allowed_planning_time or "
                 "the task's dt",

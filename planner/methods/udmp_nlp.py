@@ -94,7 +94,7 @@ class UDMPNLP(PlanningMethod):
             warm = guesser.plan(grid, guesser.options(None))
         # What needs no NLP is refused before its build (a cache miss compiles for seconds).
         check_authority(robot, masks, t)
-        if ctx.environment.current_ned is not None and np.any(ctx.environment.current_ned):
+        if ctx.environment.current_ned is not None:  # None in still water (or zero)
             check_current_authority(
                 ctx.dynamics,
                 ctx.q0,

@@ -34,6 +34,7 @@ from pydantic import Field, model_validator
 from models.currents import MAX_CURRENT_SPEED
 from models.declared import HERE, Declared, Float, custom_error
 from models.geometry import DEFAULT_CLEARANCE
+from models.ranges import MAX_POSITION
 
 __all__ = [
     "DEFAULT_CLEARANCE",
@@ -50,7 +51,7 @@ __all__ = [
 MAX_OBSTACLES = {"sphere": 8, "capsule": 4, "box": 4}
 
 #: A NED coordinate [m]: within 100 km of the origin.
-Coordinate = Annotated[Float, Field(ge=-1e5, le=1e5)]
+Coordinate = Annotated[Float, Field(ge=-MAX_POSITION, le=MAX_POSITION)]
 Position = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
 Size = Annotated[Float, Field(gt=0.0, le=1e3)]
 #: A component of the current [m/s].
@@ -159,11 +160,11 @@ class Environment(Declared):
 
     @model_validator(mode="after")
     def _counts(self) -> Environment:
-        for kind, most in MAX_OBSTACLES.items():
-            n = sum(o.kind == kind for o in self.obstacles)
-            if n > most:
+        for kind, n in self.counts().items():
+            if n > MAX_OBSTACLES[kind]:
                 raise custom_error(
-                    f"{HERE}.obstacles holds {n} {kind} obstacles; at most {most}", ".obstacles"
+                    f"{HERE}.obstacles holds {n} {kind} obstacles; at most {MAX_OBSTACLES[kind]}",
+                    ".obstacles",
                 )
         return self
 
