@@ -39,7 +39,6 @@ STRIDE = 5
 FAULTS = [("T1", 6.0), ("T5", 6.0)]
 TASK = {"name": "square", "params": {"ramp": True}}
 METHODS = ("pseudoinverse", "udmp-closed-form", "udmp-nlp")
-DYNAMICS = ("inverse_dynamics", "bias", "coriolis", "drag_vector", "forward_dynamics")
 
 
 def _rows(n: int) -> np.ndarray:

@@ -80,8 +80,8 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
         choices=["process", "thread"],
         default="process",
         help="worker pool: warm worker processes (default; everything in parallel) or "
-        "threads (one plan at a time in effect: closed forms hold the GIL, IPOPT "
-        "serialises MUMPS; less memory)",
+        "threads (less memory; closed forms run side by side, their compiled calls "
+        "release the GIL, while IPOPT serialises MUMPS)",
     )
     parser.add_argument(
         "--no-warm",

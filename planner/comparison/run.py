@@ -183,9 +183,8 @@ class _Loops:
 
 
 def _anchored_task(scn: Scenario, plan: Plan) -> Task:
-    """The scenario's task placed where the plan placed it (its reference at t = 0)."""
-    task = load_task(scn.task)
-    return task.anchored(plan.ee_ref[0] - task.reference.position(0.0)[0])
+    """The scenario's task placed where the plan placed it (``plan.task_origin``)."""
+    return load_task(scn.task).anchored(plan.task_origin)
 
 
 def _run_method(spec: dict, scn: Scenario, robot: Robot, loops: _Loops | None) -> _MethodRun:

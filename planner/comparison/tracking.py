@@ -32,7 +32,6 @@ from models.dynamics import Dynamics
 from planner.tasks import Task
 
 __all__ = [
-    "ERROR_DESCRIPTIONS",
     "PATH_SAMPLES_PER_S",
     "geometric_path",
     "path_distance",
@@ -42,13 +41,6 @@ __all__ = [
 
 #: Samples of the geometric path per second of task time (plus its waypoints).
 PATH_SAMPLES_PER_S = 500
-
-#: metric -> what it measures (the report's legend and the claims say which they use).
-ERROR_DESCRIPTIONS = {
-    "own_error": "closed-loop end-effector error against the method's own plan",
-    "path_error": "distance of the end-effector to the task's geometric path (any timing)",
-    "task_error": "end-effector error against the task's reference at the same time",
-}
 
 
 def geometric_path(task: Task) -> np.ndarray:

@@ -68,7 +68,7 @@ class UDMPNLP(PlanningMethod):
         return options.parse({**changes, **given}, "options")  # what was given wins
 
     def plan(self, ctx: PlanningContext, options: NLPMethodOptions) -> MethodResult:
-        from problems.allocation.holding import check_current_authority
+        from problems.allocation.holding import HoldingLoad, check_current_authority
         from problems.trajectory import TrajectoryNLP, interval_masks
         from problems.trajectory.diagnosis import check_authority
 
@@ -94,8 +94,9 @@ class UDMPNLP(PlanningMethod):
             warm = guesser.plan(grid, guesser.options(None))
         # What needs no NLP is refused before its build (a cache miss compiles for seconds).
         check_authority(robot, masks, t)
+        checked: HoldingLoad | bool = True
         if ctx.environment.current_ned is not None:  # None in still water (or zero)
-            check_current_authority(
+            checked = check_current_authority(
                 ctx.dynamics,
                 ctx.q0,
                 ctx.environment.current_ned,
@@ -122,6 +123,7 @@ class UDMPNLP(PlanningMethod):
                 environment=ctx.environment.as_dict(),
                 ee_tolerance=None if catch_up is None else catch_up.tolerance,
                 current=ctx.environment.current_ned,
+                prechecked=checked,
             )
         except InfeasibleProblemError as exc:
             if hint is not None and hint[0] > 1e-3:

@@ -21,7 +21,7 @@ import numpy as np
 from models.dynamics import Dynamics
 from models.errors import InvalidRequestError, PlanningTimeout
 from models.robot import Robot
-from problems.allocation.holding import check_current_authority
+from problems.allocation.holding import HoldingLoad, check_current_authority
 from problems.trajectory.bounds import make_bounds
 from problems.trajectory.build import build_nlp
 from problems.trajectory.built import BuiltNLP
@@ -159,6 +159,7 @@ class TrajectoryNLP:
         environment: Mapping[str, Any] | None = None,
         ee_tolerance: np.ndarray | None = None,
         current: np.ndarray | None = None,
+        prechecked: HoldingLoad | bool = False,
     ) -> NLPResult:
         """Plan one trajectory.
 
@@ -209,6 +210,11 @@ class TrajectoryNLP:
             current never rebuilds). The robot must be able to hold station against it at
             ``q0`` within the thrust reserve, at a heading inside the band, with every
             fault set (:func:`problems.allocation.holding.check_current_authority`).
+        prechecked
+            The caller has run both checks (authority of every fault set and, in a
+            current, station keeping) with these inputs: True, or the
+            :class:`~problems.allocation.holding.HoldingLoad` it got in a current. They
+            are then not run again.
 
         Raises
         ------
@@ -244,9 +250,10 @@ class TrajectoryNLP:
             ee_tolerance=ee_tolerance,
             current=current,
         )
-        check_authority(core.robot, req.masks, req.t)
-        holding = None
-        if np.any(req.current):
+        holding = prechecked if isinstance(prechecked, HoldingLoad) else None
+        if not prechecked:
+            check_authority(core.robot, req.masks, req.t)
+        if not prechecked and np.any(req.current):
             holding = check_current_authority(
                 core.dyn,
                 req.q0,
