@@ -19,7 +19,7 @@ from models.geometry import CollisionModel, EnvironmentLayout
 from models.robot import Robot
 from planner.requests.environment import Environment
 
-__all__ = ["RATIO_TOL", "plan_violations"]
+__all__ = ["RATIO_TOL", "plan_violations", "usage_ratio"]
 
 #: A force counts as over its limit above ``(1 + RATIO_TOL)`` times it.
 RATIO_TOL = 1e-6
@@ -50,14 +50,20 @@ def checking_model(robot: Robot, layout: EnvironmentLayout, seabed: bool) -> Col
     )
 
 
-def _thrust(robot: Robot, t: np.ndarray, F: np.ndarray) -> list[dict[str, Any]]:
-    lim = np.asarray(robot.actuator_limits, dtype=float)
-    lo, hi = lim[:, 0], lim[:, 1]
+def usage_ratio(F: np.ndarray, limits: np.ndarray) -> np.ndarray:
+    """Share of its limit that every force uses: ``F / max`` where ``F >= 0``, else
+    ``F / min`` (``F`` (..., p) [N], ``limits`` (p, 2) [N]); ``inf`` where the limit on
+    that side is 0 and ``F`` is not (a failed or one-sided actuator asked to push), and
+    where ``F`` is not a number (never within a limit)."""
+    lo, hi = limits[:, 0], limits[:, 1]
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(
-            F >= 0, F / np.where(hi > 0, hi, np.inf), F / np.where(lo < 0, lo, -np.inf)
-        )
-    ratio = np.nan_to_num(ratio, nan=np.inf, posinf=np.inf)
+        pos = np.where(hi > 0.0, F / hi, np.where(F > 0.0, np.inf, 0.0))
+        neg = np.where(lo < 0.0, F / lo, np.where(F < 0.0, np.inf, 0.0))
+    return np.nan_to_num(np.where(F >= 0.0, pos, neg), nan=np.inf, posinf=np.inf)
+
+
+def _thrust(robot: Robot, t: np.ndarray, F: np.ndarray) -> list[dict[str, Any]]:
+    ratio = usage_ratio(F, np.asarray(robot.actuator_limits, dtype=float))
     dt = np.diff(t)
     out = []
     for j, name in enumerate(robot.actuator_names):

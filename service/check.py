@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from models.errors import InvalidRequestError
 from planner.requests.environment import Environment
-from planner.violations import CLEARANCE_TOL, clearance_report
+from planner.violations import CLEARANCE_TOL, clearance_report, usage_ratio
 from problems.allocation.closed_form import allocate_closed_form
 
 __all__ = ["check_reference"]
@@ -53,15 +53,6 @@ def _sample_weights(t: NDArray[np.float64]) -> NDArray[np.float64]:
     They sum to ``t[-1] - t[0]``; the same zero-order hold as a plan's ``F``.
     """
     return np.append(np.diff(t), 0.0)
-
-
-def _usage_ratio(F: NDArray[np.float64], limits: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``F / max`` where ``F >= 0`` else ``F / min``; inf where the limit is 0 and F is not."""
-    lo, hi = limits[:, 0], limits[:, 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        pos = np.where(hi > 0.0, F / hi, np.where(F > 0.0, np.inf, 0.0))
-        neg = np.where(lo < 0.0, F / lo, np.where(F < 0.0, np.inf, 0.0))
-    return np.where(F >= 0.0, pos, neg)
 
 
 def _bounded_allocator(E: NDArray[np.float64], limits: NDArray[np.float64], weights: Any) -> Any:
@@ -177,7 +168,7 @@ def check_reference(
     unmet = tau - F @ E.T
     unmet_bad = np.any(np.abs(unmet) > UNMET_TOL * (1.0 + np.abs(tau)), axis=1)  # (K,)
 
-    ratio = _usage_ratio(F, limits)  # (K, p)
+    ratio = usage_ratio(F, limits)  # (K, p)
     over = ratio > 1.0 + RATIO_TOL  # (K, p)
     weights_t = _sample_weights(t)
     failed_at = {idx: tf for idx, tf in reversed(fault_list)}  # earliest time wins

@@ -212,3 +212,30 @@ def test_cli_plan_takes_an_environment_and_prints_what_the_plan_hits(
     bad = '{"obstacles": [{"sphere": {"center": [0, 0, 0], "radius": -1}}]}'
     assert main(["plan", "--method", "pseudoinverse", "--environment", bad]) == 2
     assert "environment.obstacles[0].sphere.radius" in capsys.readouterr().err
+
+
+def test_usage_ratio_counts_a_push_against_a_zero_limit_as_infinitely_over(paper_robot):
+    from planner.requests.environment import Environment
+    from planner.violations import plan_violations, usage_ratio
+
+    limits = np.array([[-10.0, 0.0], [0.0, 20.0], [-5.0, 5.0]])
+    F = np.array([[1.0, -2.0, -2.5], [0.0, 0.0, np.nan], [-5.0, 10.0, 5.0]])
+    ratio = usage_ratio(F, limits)
+    assert np.isinf(ratio[0, 0]) and np.isinf(ratio[0, 1])  # the side without authority
+    assert ratio[0, 2] == pytest.approx(0.5) and np.isinf(ratio[1, 2])  # NaN never within
+    np.testing.assert_allclose(ratio[2], [0.5, 0.5, 1.0])
+    np.testing.assert_allclose(ratio[1, :2], 0.0)
+
+    # a robot whose first actuator can only pull: a plan pushing it is over its limit
+    lim = np.asarray(paper_robot.actuator_limits, dtype=float).copy()
+    lim[0, 1] = 0.0
+    one_sided = paper_robot.with_actuator_limits(lim)
+    t = np.linspace(0.0, 1.0, 5)
+    q = np.tile(np.asarray(paper_robot.home_q, dtype=float), (5, 1))
+    F = np.zeros((4, lim.shape[0]))
+    F[2, 0] = 1.0
+    found, _ = plan_violations(one_sided, t, q, F, Environment())
+    thrust = [v for v in found if v["kind"] == "thrust"]
+    assert len(thrust) == 1 and thrust[0]["actuator"] == paper_robot.actuator_names[0]
+    assert math.isinf(thrust[0]["peak_ratio"]) and thrust[0]["time"] == pytest.approx(0.5)
+    assert thrust[0]["time_over"] == pytest.approx(0.25)
