@@ -26,6 +26,11 @@ The environment travels as one numeric vector ``env`` (:class:`EnvironmentLayout
 new obstacle position never rebuilds a Function; unused slots are inactive (their rows
 read a large positive value).
 
+The hull and link-against-link entries are computed in the body frame, where they are
+functions of the joint angles alone (the same numbers as in NED, but the NLP's Jacobian
+and Hessian rows then hold no structural entries for the vehicle pose: a smaller KKT
+factorisation).
+
 Distances: :mod:`models.distances` (exact outside an ellipsoid, conservative bounds).
 Samples along a segment check the clearance at those points; between two samples
 ``s`` apart the true distance can be lower by at most ``s / 2`` (the distance is
@@ -189,11 +194,11 @@ class CollisionModel:
     fine_samples
         Points per link for the reports and checks of finished plans.
     exact
-        Exact point-to-ellipsoid distances and one entry per sample in ``clearance``; else
-        (what the NLP uses) the cheap conservative bound of
-        :func:`ellipsoid_distance_bound` and one entry per pair, a smooth minimum over its
-        samples that never exceeds the true one (lower by at most
-        ``log(samples) / 100`` m). ``clearance_fine`` is always exact, per sample.
+        Exact point-to-ellipsoid distances in ``clearance``; else (what the NLP uses) the
+        cheap conservative bound of :func:`ellipsoid_distance_bound`, with the largest dip
+        of the distance between two samples subtracted. Either way one entry per sample
+        (a smooth minimum per pair, tried, made a cold re-plan fail as locally
+        infeasible). ``clearance_fine`` is always exact, per sample.
     seabed
         Build the seabed rows (without them a seabed in the environment is ignored).
 
@@ -231,17 +236,22 @@ class CollisionModel:
         }
 
     # ------------------------------------------------------------------ kinematics
-    def _frames(self, q: Any) -> tuple[Any, Any, list[tuple[Any, Any]]]:
-        """``(R_ned_body, p_ned_body, [(a, b) NED ends of every link axis])``."""
-        R_nb = rpy_matrix(q[3], q[4], q[5])
-        R, p = R_nb, q[0:3]
+    def _frames(self, q: Any, body: bool = False) -> tuple[Any, Any, list[tuple[Any, Any]]]:
+        """``(R_ned_body, p_ned_body, [(a, b) NED ends of every link axis])``; with
+        ``body`` the link ends in the body frame (``R = I``, ``p = 0``: functions of the
+        joint angles alone)."""
+        if body:
+            R_nb, p_nb = ca.DM.eye(3), ca.DM.zeros(3, 1)
+        else:
+            R_nb, p_nb = rpy_matrix(q[3], q[4], q[5]), q[0:3]
+        R, p = R_nb, p_nb
         links = []
         for i, j in enumerate(self.robot.joints):
             p = p + ca.mtimes(R, ca.DM(np.asarray(j.origin_xyz, dtype=float)))
             R = ca.mtimes(R, ca.mtimes(ca.DM(j.R_parent_to_joint), axis_rotation(j.axis, q[6 + i])))
             tip = p + ca.mtimes(R, ca.DM([j.link.length, 0.0, 0.0]))
             links.append((p, tip))
-        return R_nb, q[0:3], links
+        return R_nb, p_nb, links
 
     # ------------------------------------------------------------------ hull
     def _hull_points(self, X_ned: Any, R_nb: Any, p_nb: Any, exact: bool) -> Any:
@@ -289,6 +299,11 @@ class CollisionModel:
         robot, lay = self.robot, self.layout
         off = lay.offsets()
         R_nb, p_nb, links = self._frames(q)
+        # the hull and the links against each other in the body frame: distances do not
+        # depend on the frame, and there they depend on the joint angles alone (in NED the
+        # vehicle pose enters symbolically, which fills the NLP's Jacobian and Hessian
+        # with structural non-zeros: 9 columns per row instead of at most n)
+        I3, O3, body_links = self._frames(q, body=True)
         clearance = env[0]
         radii = [j.link.radius for j in robot.joints]
         names_j = [f"{j.name} link" for j in robot.joints]
@@ -315,19 +330,19 @@ class CollisionModel:
 
         # links against the hull
         if hull:
-            for i, (a, b) in enumerate(links):
+            for i, (a, b) in enumerate(body_links):
                 length = robot.joints[i].link.length
                 s0 = 0.0
                 if i == 0:  # the part next to the mount, which sits on the hull
                     s0 = min((2.0 * radii[0] + MOUNT_ALLOWANCE) / length, 1.0)
                 s = np.linspace(s0, 1.0, samples)
-                d = self._hull_points(along(a, b, s), R_nb, p_nb, exact)
+                d = self._hull_points(along(a, b, s), I3, O3, exact)
                 margin = dip((1.0 - s0) * length / (samples - 1), rho_hull)
                 add(d - radii[i] - clearance - margin, f"{names_j[i]} / hull")
         # non-adjacent links
-        for i in range(len(links)):
-            for j in range(i + 2, len(links)):
-                d = segment_distance(along(*links[i], s_all), *links[j])
+        for i in range(len(body_links)):
+            for j in range(i + 2, len(body_links)):
+                d = segment_distance(along(*body_links[i], s_all), *body_links[j])
                 h = robot.joints[i].link.length / (samples - 1)
                 margin = dip(h, radii[i] + radii[j])
                 add(d - radii[i] - radii[j] - clearance - margin, f"{names_j[i]} / {names_j[j]}")

@@ -4,7 +4,8 @@ closed-loop rollouts against numbers frozen by the code before currents existed.
 ``tests/data/still_water_reference.npz`` was written by ``benchmarks/still_water.py
 --freeze`` with the code before this feature (the other issues' tree without the
 currents, re-frozen when they were merged: the ODIN preset's buoyancy and the closed
-forms' defaults changed with issue 13; first frozen at 0f22569); the present code
+forms' defaults changed with issue 13; the NLP's plan, by rounding (4e-11 N), when its
+clearance rows moved to the body frame; first frozen at 0f22569); the present code
 recomputes the same numbers without a current and with ``current = [0, 0, 0]``. The
 comparison is exact when the closed forms and the NLP run as compiled code (as when the
 file was written; the interpreted fallback rounds differently, then 1e-9 relative).

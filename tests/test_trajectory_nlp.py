@@ -185,7 +185,10 @@ def test_warm_start_takes_fewer_iterations_than_cold(nlp, request_data, solved):
     assert cold.success and warm.success
     assert warm.warm_start == "primal-dual" and cold.warm_start == "none"
     assert warm.iterations < cold.iterations
-    assert warm.objective == pytest.approx(cold.objective, rel=0.05)
+    # the problem is not convex: the two may end in different local optima, but the warm
+    # start must not end in a worse one (measured: both 70.6, or warm 67.0 against cold
+    # 70.6 after a change of rounding in the clearance rows)
+    assert warm.objective <= 1.05 * cold.objective
 
 
 def test_primal_warm_start_from_any_trajectory(nlp, request_data, solved):
