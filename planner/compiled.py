@@ -10,8 +10,10 @@ from its actuator limits (those are inputs), the dynamics' switches, the configu
 the source version. A second plan of the same configuration finds the loaded Functions in
 memory; a second process loads the shared libraries from disk. Without a C compiler the
 serialised (interpreted, slower) Functions are stored instead, with a one-line warning.
-In memory the loaded Functions are kept per :class:`~models.Dynamics` object (the cache's
-LRU), so a plan finds them without hashing the robot again.
+In memory the loaded Functions are kept with their :class:`~models.Dynamics` object (a
+weak mapping: they go when it goes), so a plan finds them without hashing the robot again,
+and they never take a place in the solver cache's in-memory LRU (which holds assembled
+NLPs: a service planning with both kinds of method used to evict those).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import functools
 import hashlib
 import json
 import sys
+import threading
 import warnings
 import weakref
 from collections.abc import Callable, Mapping
@@ -53,6 +56,12 @@ COMPILER_FLAGS = ("-O1", "-ffp-contract=off")
 
 _KIND = "closed-form/functions"
 
+# The loaded Functions per Dynamics object, by configuration (see the module docstring).
+_LOADED: weakref.WeakKeyDictionary[Dynamics, dict[str, dict[str, ca.Function]]] = (
+    weakref.WeakKeyDictionary()
+)
+_LOADED_LOCK = threading.Lock()
+
 
 @functools.lru_cache(maxsize=8)
 def _code_version(sources: tuple[str, ...]) -> str:
@@ -77,10 +86,8 @@ def _compiler_found(compiler: str) -> bool:
 def dynamics_key(dyn: Dynamics) -> dict[str, Any]:
     """What of ``dyn`` enters the compiled code: the robot's numbers with its actuator
     limits left out (they are inputs), and the dynamics' switches."""
-    robot = dyn.robot
-    neutral = robot.with_actuator_limits(np.tile([-1.0, 1.0], (robot.n_actuators, 1)))
     return {
-        "robot": neutral.fingerprint(),
+        "robot": dyn.robot.fingerprint(actuator_limits=False),
         "added_mass": dyn.with_added_mass,
         "drag": dyn.with_drag,
         "restoring": dyn.with_restoring,
@@ -103,13 +110,14 @@ def closed_form_functions(
     files gives a new cache key."""
     cache = cache if cache is not None else default_cache()
     compile_code = _compiler_found(COMPILER)
-    # In memory by the Dynamics object (a weak reference guards against a reused id): the
-    # content key below costs a robot fingerprint, a few hundred microseconds.
+    # In memory with the Dynamics object: the content key below costs a robot
+    # fingerprint, a few hundred microseconds.
     config = dict(config)
-    fast = json.dumps([_KIND, id(dyn), config, compile_code, list(sources)], sort_keys=True)
-    held = cache.get(fast)
-    if held is not None and held[0]() is dyn:
-        return held[1]
+    fast = json.dumps([config, compile_code, list(sources)], sort_keys=True)
+    with _LOADED_LOCK:
+        held = _LOADED.get(dyn, {}).get(fast)
+    if held is not None:
+        return held
     if not compile_code:
         warnings.warn(
             f"closed-form planners: C compiler {COMPILER!r} not found; using the "
@@ -147,8 +155,8 @@ def closed_form_functions(
             entry = cache.publish(key, build_entry)
         folder, meta = entry
         found = load_functions(folder, meta["files"])
-    cache.put(fast, (weakref.ref(dyn), found))
-    return found
+    with _LOADED_LOCK:
+        return _LOADED.setdefault(dyn, {}).setdefault(fast, found)
 
 
 def block_function(step: ca.Function, block: int) -> ca.Function:

@@ -25,6 +25,41 @@ def test_plans_use_compiled_libraries_published_in_the_solver_cache(paper_robot,
     assert "feedforward_block64.so" in files
 
 
+def test_loaded_functions_stay_with_their_dynamics_not_in_the_solver_cache(paper_dyn, tmp_path):
+    """The solver cache's in-memory places are the NLP's: loading closed-form Functions
+    (twice: the second from memory) leaves an object already there in place."""
+    import casadi as ca
+
+    from problems.trajectory.cache import SolverCache
+
+    cache = SolverCache(tmp_path / "c", max_memory_entries=1)
+    sentinel = object()
+    cache.put("an assembled NLP", sentinel)
+    x = ca.SX.sym("x")
+    calls = []
+
+    def build():
+        calls.append(1)
+        return [ca.Function("uvms_test_double", [x], [2 * x])]
+
+    args = (paper_dyn, {"test": "memory"}, build, ("planner.compiled",))
+    first = compiled.closed_form_functions(*args, cache=cache)
+    second = compiled.closed_form_functions(*args, cache=cache)
+    assert second is first and len(calls) == 1
+    assert float(first["uvms_test_double"](3.0)) == 6.0
+    assert cache.get("an assembled NLP") is sentinel
+
+
+def test_the_compiled_code_key_leaves_the_actuator_limits_out(paper_robot):
+    import models
+
+    lim = np.asarray(paper_robot.actuator_limits, dtype=float)
+    other = paper_robot.with_actuator_limits(np.column_stack([-0.5 * lim[:, 1], lim[:, 1]]))
+    key = compiled.dynamics_key(models.Dynamics(paper_robot))
+    assert compiled.dynamics_key(models.Dynamics(other)) == key  # limits are inputs
+    assert compiled.dynamics_key(models.Dynamics(paper_robot, drag=False)) != key
+
+
 def test_without_a_compiler_the_interpreted_functions_give_the_same_plan(
     paper_robot, paper_dyn, monkeypatch
 ):
