@@ -69,7 +69,8 @@ class ModalAnalysis:
     vehicle_damping_ratio, arm_damping_ratio : means over the subsystem's modes.
     weights : (6+n,) ``h_i = f(zeta_i)`` for the weighted pseudoinverse (module docstring).
     q0 : the configuration linearised about.
-    damping_weights : (6+n,) the former weights ``zeta_i / min_k zeta_k`` (no bandwidth).
+    damping_weights : (6+n,) the former weights ``zeta_i / min_k zeta_k`` (no bandwidth;
+        derived from ``coordinate_damping_ratio``).
     weight_frequencies_hz : (vehicle, arm) natural frequencies the weights used [Hz].
     """
 
@@ -88,8 +89,17 @@ class ModalAnalysis:
     damping: np.ndarray
     mass: np.ndarray
     q0: np.ndarray
-    damping_weights: np.ndarray | None = None
-    weight_frequencies_hz: tuple[float, float] | None = None
+    weight_frequencies_hz: tuple[float, float]
+
+    @property
+    def damping_weights(self) -> np.ndarray:
+        """(6+n,) the former weights ``zeta_i / min_k zeta_k`` (no bandwidth)."""
+        return self.coordinate_damping_ratio / np.min(self.coordinate_damping_ratio)
+
+    def weights_for(self, basis: str) -> np.ndarray:
+        """The weights of ``basis``: ``"bandwidth"`` (:attr:`weights`) or
+        ``"damping-ratio"`` (:attr:`damping_weights`)."""
+        return self.weights if basis == "bandwidth" else self.damping_weights
 
     @property
     def vehicle_frequency_hz(self) -> float:
@@ -110,7 +120,7 @@ class ModalAnalysis:
             "damping_ratios": self.damping_ratios.tolist(),
             "subsystem": list(self.subsystem),
             "weights": self.weights.tolist(),
-            "weight_frequencies_hz": list(self.weight_frequencies_hz or ()),
+            "weight_frequencies_hz": list(self.weight_frequencies_hz),
         }
 
 
@@ -205,7 +215,6 @@ def modal_analysis(
         damping=D,
         mass=M,
         q0=q0,
-        damping_weights=coord_zeta / np.min(coord_zeta),
         weight_frequencies_hz=freq_hz,
     )
 

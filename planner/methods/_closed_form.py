@@ -248,7 +248,7 @@ def udmp_weights(
         vehicle_frequency_hz=opts.vehicle_frequency_hz,
         arm_frequency_hz=opts.arm_frequency_hz,
     )
-    h = np.asarray(modal.weights if opts.weights == "bandwidth" else modal.damping_weights)
+    h = np.asarray(modal.weights_for(opts.weights))
     nd = robot.n_dof
     usable = np.ones(nd, bool)
     if opts.lock_roll_pitch:

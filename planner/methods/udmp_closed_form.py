@@ -33,16 +33,15 @@ class UDMPClosedForm(ClosedFormMethod):
 
     def plan(self, ctx: PlanningContext, options: UDMPClosedFormOptions) -> MethodResult:
         w1, w2, winv_all, modal = udmp_weights(ctx.robot, ctx.dynamics, options, ctx.q0)
-        vehicle_hz = options.vehicle_frequency_hz or modal.vehicle_frequency_hz
-        cutoff = options.cutoff_hz or vehicle_hz / 3.0
+        # the vehicle frequency the weights used: the option's, else the modal one
+        cutoff = options.cutoff_hz or modal.weight_frequencies_hz[0] / 3.0
         low, high = frequency_split(ctx.task, r1=options.r1, cutoff_hz=cutoff)
-        used = modal.weights if options.weights == "bandwidth" else modal.damping_weights
         modal_stats = {
             "vehicle_frequency_hz": modal.vehicle_frequency_hz,
             "arm_frequency_hz": modal.arm_frequency_hz,
-            "weights": np.asarray(used).tolist(),
+            "weights": np.asarray(modal.weights_for(options.weights)).tolist(),
             "weights_basis": options.weights,
-            "weight_frequencies_hz": list(modal.weight_frequencies_hz or ()),
+            "weight_frequencies_hz": list(modal.weight_frequencies_hz),
             "cutoff_hz": cutoff,
         }
         return closed_form_result(
