@@ -38,6 +38,7 @@ sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
 
 import models  # noqa: E402
 import planner  # noqa: E402
+from planner.violations import usage_ratio  # noqa: E402
 from problems.trajectory import NLPOptions, TrajectoryNLP, interval_masks  # noqa: E402
 
 FAULTS = [(0, 6.0), (4, 6.0)]
@@ -61,8 +62,7 @@ def _solve(robot: models.Robot, nlp: TrajectoryNLP, d: dict, current: Any) -> di
     t0 = time.perf_counter()
     res = nlp.solve(d["t"], d["ee_ref"], d["q0"], masks=d["masks"], current=current)
     wall = time.perf_counter() - t0
-    lim = np.asarray(robot.actuator_limits)
-    share = np.max(np.where(res.F >= 0, res.F / lim[:, 1], res.F / lim[:, 0]))
+    share = float(np.max(usage_ratio(np.asarray(res.F), np.asarray(robot.actuator_limits))))
     failed = float(np.abs(np.asarray(res.F)[np.asarray(d["masks"]) < 0.5]).max())
     return {
         "wall_s": wall,

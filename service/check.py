@@ -58,10 +58,10 @@ def _sample_weights(t: NDArray[np.float64]) -> NDArray[np.float64]:
 def _bounded_allocator(E: NDArray[np.float64], limits: NDArray[np.float64], weights: Any) -> Any:
     """An :class:`problems.allocation.AllocationQP` (daqp if installed, else OSQP), or None."""
     try:
-        from problems.allocation import AllocationQP, available_backends
+        from problems.allocation import AllocationQP, bounded_backend
     except ImportError:  # the allocation QP is optional for the check
         return None
-    backend = "daqp" if "daqp" in available_backends() else "osqp"
+    backend = bounded_backend()
     return AllocationQP(E, limits, weights=weights, backend=backend)
 
 

@@ -574,3 +574,13 @@ def test_osqp_direct_and_public_wrapper_paths_agree(vehicle):
         a, b = fast.solve(tau), slow.solve(tau)
         np.testing.assert_array_equal(a.F, b.F)
         assert a.iterations == b.iterations
+
+
+def test_bounded_backend_is_an_installed_bounded_solver():
+    import importlib.util
+
+    from problems.allocation import available_backends, bounded_backend
+
+    name = bounded_backend()
+    assert name in available_backends()
+    assert name == ("daqp" if importlib.util.find_spec("daqp") else "osqp")

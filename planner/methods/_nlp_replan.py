@@ -56,7 +56,7 @@ import numpy as np
 
 from models.dynamics import Dynamics
 from models.robot import Robot
-from problems.allocation import AllocationQP, available_backends
+from problems.allocation import AllocationQP, bounded_backend
 
 __all__ = [
     "HORIZON_CLASSES",
@@ -133,7 +133,7 @@ def reallocated_start(
     q, w, w_dot = (np.asarray(getattr(previous, k), dtype=float)[k0:] for k in ("q", "w", "w_dot"))
     tau = np.atleast_2d(dyn.inverse_dynamics(q, w, w_dot))  # (K, 6+n)
     masks = np.atleast_2d(robot.fault_mask(faults, t))  # (K, p)
-    backend = "daqp" if "daqp" in available_backends() else "osqp"
+    backend = bounded_backend()
     limits = (1.0 - reserve) * np.asarray(robot.actuator_limits, dtype=float)
     qp = AllocationQP(robot.allocation_matrix, limits, backend=backend)
     F = np.asarray(qp.solve_trajectory(tau, masks).F)

@@ -291,5 +291,4 @@ def _build_options(build: NLPOptions | None, environment: Environment) -> NLPOpt
 
 def _on_grid(task: Task, t: np.ndarray, N: int) -> Task:
     """The same task with a suggested step giving exactly ``N`` intervals over ``t``."""
-    span = float(t[-1] - t[0])
-    return replace(task, dt=span / N * (1 + 1e-12)) if math.isfinite(span) else task
+    return replace(task, dt=float(t[-1] - t[0]) / N * (1 + 1e-12))

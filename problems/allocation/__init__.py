@@ -9,7 +9,7 @@
   implementing one :class:`~problems.allocation.backends.base.Backend`.
 """
 
-from .backends import available_backends
+from .backends import available_backends, bounded_backend
 from .closed_form import (
     allocate_closed_form,
     saturation_gradient,
@@ -25,6 +25,7 @@ __all__ = [
     "AllocationTrajectory",
     "allocate_closed_form",
     "available_backends",
+    "bounded_backend",
     "saturation_gradient",
     "saturation_potential",
     "saturation_weights",

@@ -25,6 +25,7 @@ __all__ = [
     "RawSolution",
     "available_backends",
     "backend_class",
+    "bounded_backend",
 ]
 
 #: ``backend="qpsolvers:<name>"`` reaches any solver of ``qpsolvers.available_solvers``
@@ -55,6 +56,13 @@ def available_backends() -> tuple[str, ...]:
     import qpsolvers  # here, not at the top: it imports every solver it finds (~0.25 s)
 
     return direct + tuple(f"{QPSOLVERS_PREFIX}{s}" for s in qpsolvers.available_solvers)
+
+
+def bounded_backend() -> str:
+    """The backend for a one-off bounded allocation (a check, a re-plan's start): daqp,
+    the fastest here, when installed, else OSQP (always installed). Looks up one package,
+    without importing qpsolvers as :func:`available_backends` does."""
+    return "daqp" if importlib.util.find_spec("daqp") is not None else "osqp"
 
 
 def backend_class(name: str) -> type[Backend]:
