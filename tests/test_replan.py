@@ -116,11 +116,12 @@ def test_a_later_replan_reuses_the_same_build(first, paper_dyn):
 
 
 def test_horizon_classes_are_nearest_in_ratio():
-    for span, step in ((6.5, 12.5 / 200), (8.5, 12.5 / 200), (4.5, 12.5 / 200)):
-        wanted = span / step
-        n = horizon_intervals(span, step)
-        assert n in HORIZON_CLASSES
-        assert all(abs(math.log(n / wanted)) <= abs(math.log(c / wanted)) for c in HORIZON_CLASSES)
+    step = 12.5 / 200
+    # wanted steps 104, 136 (100 is 1.36x off, 200 1.47x), 72 (100: 1.39x, 50: 1.44x),
+    # 32 (25: 1.28x, 50: 1.56x), 8, and 400 (beyond the largest class)
+    spans = (6.5, 8.5, 4.5, 2.0, 0.5, 25.0)
+    assert [horizon_intervals(s, step) for s in spans] == [100, 100, 100, 25, 8, 200]
+    assert set(HORIZON_CLASSES) >= {8, 25, 100, 200}
     assert {horizon_intervals(12.5 - t, 12.5 / 200) for t in (4.0, 6.0, 8.0)} == {100}
 
 
