@@ -44,10 +44,20 @@ def task_spec(task: str, task_params: str | None) -> Any:
     """The task for :func:`planner.plan`: a ``.json`` file's spec (``FILE.json`` or
     ``@FILE``), ``{"name", "params"}`` when parameters are given, or the bare name."""
     params = json.loads(task_params) if task_params else {}
-    if task.endswith(".json") or task.startswith("@"):
-        with open(task.removeprefix("@"), encoding="utf-8") as fh:
-            return json.load(fh)
+    if _names_file(task):
+        return _read_json_file(task)
     return {"name": task, "params": params} if params else task
+
+
+def _names_file(value: str) -> bool:
+    """Whether an argument names a JSON file (``FILE.json`` or ``@FILE``)."""
+    return value.endswith(".json") or value.startswith("@")
+
+
+def _read_json_file(value: str) -> Any:
+    """The JSON document of the file ``FILE.json`` or ``@FILE`` names."""
+    with open(value.removeprefix("@"), encoding="utf-8") as fh:
+        return json.load(fh)
 
 
 def add_environment_argument(parser: argparse.ArgumentParser) -> None:
@@ -68,11 +78,7 @@ def environment_spec(value: str | None, current: str | None = None) -> dict[str,
     if value is None:
         return None if current is None else {"current": parse_current(current)}
     try:
-        if value.endswith(".json") or value.startswith("@"):
-            with open(value.removeprefix("@"), encoding="utf-8") as fh:
-                data = json.load(fh)
-        else:
-            data = json.loads(value)
+        data = _read_json_file(value) if _names_file(value) else json.loads(value)
     except (OSError, json.JSONDecodeError) as exc:
         raise InvalidRequestError(
             f"--environment: not a JSON object or a readable .json file ({exc})",

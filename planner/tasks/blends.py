@@ -191,7 +191,7 @@ def corner_blend_path(times: Any, points: Any, blend_time: float) -> PiecewisePo
     need = np.full(n, tb)
     need[0] -= 0.5 * tb
     need[-1] -= 0.5 * tb
-    if n > 1 and np.any(need > d * (1 + 1e-12)):
+    if np.any(need > d * (1 + 1e-12)):  # n = 1: need = 0, no blend
         j = int(np.argmax(need - d))
         raise bad(
             f"blend_time = {tb:g} s is too long for segment {j} "
