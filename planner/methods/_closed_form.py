@@ -55,9 +55,8 @@ from planner.methods._closed_form_step import StepConfig, resolution_functions, 
 from planner.methods.base import CostEstimate, MethodResult, PlanningMethod
 from planner.methods.context import Deadline, PlanningContext
 from planner.requests.options import ClosedFormOptions, UDMPClosedFormOptions
-from problems.allocation.holding import check_current_authority
 from problems.trajectory import interval_masks
-from problems.trajectory.diagnosis import check_authority
+from problems.trajectory.diagnosis import check_request_authority
 
 __all__ = [
     "CHECK_TIME",
@@ -308,12 +307,9 @@ def closed_form_result(
     dyn = ctx.dynamics
     # the same authority check as the NLP: faults that leave a direction uncontrollable
     masks = interval_masks(ctx.robot, ctx.faults, ctx.t)
-    check_authority(ctx.robot, masks, ctx.t)
     current = ctx.environment.current_ned
-    if current is not None:
-        holding = check_current_authority(
-            dyn, ctx.q0, current, masks, ctx.t, ctx.robot.actuator_limits
-        )
+    holding = check_request_authority(dyn, ctx.q0, masks, ctx.t, ctx.robot.actuator_limits, current)
+    if holding is not None:
         stats = {**stats, "current": holding.stats()}
     traj = resolve_closed_form(
         ctx.robot,

@@ -68,9 +68,9 @@ class UDMPNLP(PlanningMethod):
         return options.parse({**changes, **given}, "options")  # what was given wins
 
     def plan(self, ctx: PlanningContext, options: NLPMethodOptions) -> MethodResult:
-        from problems.allocation.holding import HoldingLoad, check_current_authority
+        from problems.allocation.holding import HoldingLoad
         from problems.trajectory import TrajectoryNLP, interval_masks
-        from problems.trajectory.diagnosis import check_authority
+        from problems.trajectory.diagnosis import check_request_authority
 
         robot, task = ctx.robot, ctx.task
         N = options.intervals or min(100, len(ctx.t) - 1)
@@ -93,19 +93,17 @@ class UDMPNLP(PlanningMethod):
             grid = ctx.on_grid(t, _on_grid(task, t, N))
             warm = guesser.plan(grid, guesser.options(None))
         # What needs no NLP is refused before its build (a cache miss compiles for seconds).
-        check_authority(robot, masks, t)
-        checked: HoldingLoad | bool = True
-        if ctx.environment.current_ned is not None:  # None in still water (or zero)
-            checked = check_current_authority(
-                ctx.dynamics,
-                ctx.q0,
-                ctx.environment.current_ned,
-                masks,
-                t,
-                robot.actuator_limits,
-                options.thrust_reserve,
-                options.heading_band,
-            )
+        holding = check_request_authority(
+            ctx.dynamics,
+            ctx.q0,
+            masks,
+            t,
+            robot.actuator_limits,
+            ctx.environment.current_ned,  # None in still water (or zero)
+            options.thrust_reserve,
+            options.heading_band,
+        )
+        checked: HoldingLoad | bool = True if holding is None else holding
         nlp = TrajectoryNLP.build(robot, N, _build_options(options.build, ctx.environment))
         ctx.deadline.check(f"before the NLP solve (build {nlp.build_time:.3g} s)")
         try:

@@ -14,15 +14,18 @@ or coordinate, and a time:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from models.dynamics import Dynamics
 from models.errors import InfeasibleProblemError
 from models.robot import Robot
+from problems.allocation.holding import HoldingLoad, check_current_authority
 from problems.trajectory.layout import NLPLayout
 
-__all__ = ["Violation", "check_authority", "describe", "violations"]
+__all__ = ["Violation", "check_authority", "check_request_authority", "describe", "violations"]
 
 _GROUPS = {
     "id": ("dynamics residual (inverse dynamics - E F)", "N or N m"),
@@ -44,6 +47,30 @@ def _direction(u: np.ndarray, names: list[str]) -> str:
     u = u / np.max(np.abs(u))
     parts = [f"{names[i]} {u[i]:+.2f}" for i in np.argsort(-np.abs(u)) if abs(u[i]) > 0.1]
     return "[" + ", ".join(parts) + "]"
+
+
+def check_request_authority(
+    dyn: Dynamics,
+    q0: np.ndarray,
+    masks: np.ndarray,
+    t: np.ndarray,
+    limits: np.ndarray | None = None,
+    current: np.ndarray | None = None,
+    reserve: float = 0.0,
+    heading_band: float = math.pi,
+) -> HoldingLoad | None:
+    """What every method checks before it plans: :func:`check_authority` for the fault
+    sets of ``masks``, then, in a current (``current`` (3,) NED [m/s], not None and not
+    zero), :func:`~problems.allocation.holding.check_current_authority` (station keeping
+    within ``limits`` less ``reserve``, over the ``heading_band``).
+
+    Returns the station-keeping load (None in still water); raises
+    :class:`~models.errors.InfeasibleProblemError` naming what is lost.
+    """
+    check_authority(dyn.robot, masks, t)
+    if current is None or not np.any(current):
+        return None
+    return check_current_authority(dyn, q0, current, masks, t, limits, reserve, heading_band)
 
 
 def check_authority(robot: Robot, masks: np.ndarray, t: np.ndarray) -> None:

@@ -21,12 +21,12 @@ import numpy as np
 from models.dynamics import Dynamics
 from models.errors import InvalidRequestError, PlanningTimeout
 from models.robot import Robot
-from problems.allocation.holding import HoldingLoad, check_current_authority
+from problems.allocation.holding import HoldingLoad
 from problems.trajectory.bounds import make_bounds
 from problems.trajectory.build import build_nlp
 from problems.trajectory.built import BuiltNLP
 from problems.trajectory.cache import SolverCache, default_cache
-from problems.trajectory.diagnosis import check_authority
+from problems.trajectory.diagnosis import check_request_authority
 from problems.trajectory.inputs import check_request
 from problems.trajectory.ipopt import ipopt_options, run_ipopt
 from problems.trajectory.layout import NLPLayout
@@ -252,15 +252,13 @@ class TrajectoryNLP:
         )
         holding = prechecked if isinstance(prechecked, HoldingLoad) else None
         if not prechecked:
-            check_authority(core.robot, req.masks, req.t)
-        if not prechecked and np.any(req.current):
-            holding = check_current_authority(
+            holding = check_request_authority(
                 core.dyn,
                 req.q0,
-                req.current,
                 req.masks,
                 req.t,
                 req.limits,
+                req.current,
                 st.thrust_reserve,
                 st.heading_band,
             )
