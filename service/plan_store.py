@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from models.errors import InvalidRequestError
+from planner.plan_file import ARRAYS
 from planner.plan_result import Plan
 
 __all__ = ["DEFAULT_MAX_BYTES", "DEFAULT_MAX_PLANS", "PlanStore", "StoredPlan", "replan_source"]
@@ -59,13 +60,16 @@ _PEEK_LIMIT = 1 << 20
 @dataclass(frozen=True)
 class StoredPlan:
     """A plan as the store keeps it: ``plan`` (without metrics and most stats), the
-    robot it is for, the task's :func:`planner.replan.task_fingerprint` and its size
-    [bytes]."""
+    task's :func:`planner.replan.task_fingerprint` and its size [bytes]."""
 
     plan: Plan
-    robot: str
     task_key: str
     nbytes: int
+
+    @property
+    def robot(self) -> str:
+        """The name of the robot the plan is for."""
+        return self.plan.robot_name
 
     @classmethod
     def of(cls, plan: Plan, task_key: str) -> StoredPlan:
@@ -88,9 +92,8 @@ class StoredPlan:
             environment=dict(plan.environment),
             task_origin=plan.task_origin,
         )
-        arrays = (kept.t, kept.q, kept.w, kept.w_dot, kept.F, kept.ee, kept.ee_ref)
-        nbytes = sum(int(a.nbytes) for a in arrays) + _OVERHEAD
-        return cls(kept, plan.robot_name, task_key, nbytes)
+        nbytes = sum(int(getattr(kept, name).nbytes) for name in ARRAYS) + _OVERHEAD
+        return cls(kept, task_key, nbytes)
 
     def check(self, robot: str, task_key: str, key: str) -> None:
         """Raise when a re-plan request for ``robot`` and the task of ``task_key`` names
