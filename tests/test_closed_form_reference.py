@@ -35,11 +35,16 @@ TOL = {"frozen_plan": 1e-9}
 #: implementation moves its own plan by the amount given, so no reimplementation can
 #: meet 1e-9 there (``python benchmarks/closed_form.py --sensitivity`` measures both).
 TOL_ROUNDING = {
-    # undamped, W_2 on the arm's rank-2 Jacobian: q moves 1.6e-6 (measured 6e-8 here)
-    "ramp-udmp-undamped": {"q": 1e-5, "w": 1e-5, "w_dot": 1e-5, "F": 1e-5},
+    # undamped, W_2 on the arm's rank-2 Jacobian: q moves 1.7e-6 under the perturbation;
+    # the compiled plan is 3e-7 from the interpreted one run on the same machine (checked
+    # below at 1e-5), but 1.6e-5 from the file on another machine (AMD EPYC, numpy
+    # 2.4.6): the file's rounding is its machine's, so against the file 1e-4
+    "ramp-udmp-undamped": {"q": 1e-4, "w": 1e-4, "w_dot": 1e-4, "F": 1e-4},
     # (the ODIN cases were rounding-decided with the former 1.2 % buoyancy, F 1.9e-4; with
     # the 0.2 N of issue 13 they are not: F moves 3.7e-13 under the perturbation)
 }
+#: Rounding-decided cases, compiled against interpreted on the same machine.
+TOL_SAME_MACHINE = 1e-5
 
 
 #: Options every frozen case runs with, per method (the defaults when they were frozen).
@@ -91,6 +96,36 @@ def test_plan_matches_the_frozen_reference(case, frozen, dynamics):
     ref_unmet = float(frozen[f"{cid}/unmet_max"])
     unmet = p.stats["allocation_unmet_max"]
     assert abs(unmet - ref_unmet) <= TOL["frozen_plan"] * max(1.0, ref_unmet)
+
+
+def _benchmark():
+    """``benchmarks/closed_form.py``, which keeps the interpreted implementation."""
+    import importlib.util
+    import sys
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "closed_form.py"
+    spec = importlib.util.spec_from_file_location("closed_form_benchmark", path)
+    mod = importlib.util.module_from_spec(spec)
+    saved = list(sys.path)
+    try:
+        spec.loader.exec_module(mod)
+    finally:
+        sys.path[:] = saved
+    return mod
+
+
+@pytest.mark.parametrize("cid", sorted(TOL_ROUNDING))
+def test_rounding_decided_cases_match_the_interpreted_plan_on_this_machine(cid, dynamics):
+    """Where the file can only be met loosely (its machine's rounding), the compiled plan
+    must still agree with the interpreted implementation computed here."""
+    bench = _benchmark()
+    case = next(c for c in bench.CASES if c["id"] == cid)
+    dyn = dict(dynamics)
+    after = bench.plan_case(case, dyn)
+    with bench.before():
+        ref = bench.plan_case(case, dyn)
+    for key, err in bench._differences(after, ref).items():
+        assert err <= TOL_SAME_MACHINE, f"{cid}: {key} differs by {err:.3g} (relative)"
 
 
 def test_the_frozen_cases_cover_both_methods_and_the_scenarios():

@@ -6,9 +6,13 @@ closed-loop rollouts against numbers frozen by the code before currents existed.
 currents, re-frozen when they were merged: the ODIN preset's buoyancy and the closed
 forms' defaults changed with issue 13; the NLP's plan, by rounding (4e-11 N), when its
 clearance rows moved to the body frame; first frozen at 0f22569); the present code
-recomputes the same numbers without a current and with ``current = [0, 0, 0]``. The
-comparison is exact when the closed forms and the NLP run as compiled code (as when the
-file was written; the interpreted fallback rounds differently, then 1e-9 relative).
+recomputes the same numbers without a current and with ``current = [0, 0, 0]``.
+
+Against the file the comparison is to 1e-9 relative: its last digits are those of the
+machine that wrote it (BLAS kernels and CPU; on an AMD EPYC with numpy 2.4.6 every array
+differed from it by 1e-14 to 2e-12 relative, the NLP's plan included). On one machine the
+zero current and no current are compared bit for bit when the code runs compiled (as the
+file was written; the interpreted fallback rounds the two paths differently, then 1e-9).
 """
 
 from __future__ import annotations
@@ -46,14 +50,13 @@ def frozen():
         return {k: data[k] for k in data.files}
 
 
-def _compare(now: dict, frozen: dict, keys: list[str]) -> None:
-    exact = compiler_available(COMPILER)
+def _compare(now: dict, ref: dict, keys: list[str], exact: bool = False) -> None:
     for k in keys:
         if exact:
-            assert np.array_equal(now[k], frozen[k]), (k, float(np.abs(now[k] - frozen[k]).max()))
+            assert np.array_equal(now[k], ref[k]), (k, float(np.abs(now[k] - ref[k]).max()))
         else:
-            scale = max(1.0, float(np.abs(frozen[k]).max()))
-            assert np.abs(now[k] - frozen[k]).max() <= 1e-9 * scale, k
+            scale = max(1.0, float(np.abs(ref[k]).max()))
+            assert np.abs(now[k] - ref[k]).max() <= 1e-9 * scale, k
 
 
 def test_no_current_is_todays_still_water(frozen):
@@ -65,7 +68,9 @@ def test_no_current_is_todays_still_water(frozen):
 
 def test_zero_current_is_still_water(frozen):
     """``environment.current = [0, 0, 0]`` for every method, ``current = [0, 0, 0]`` for
-    the dynamics and ``simulate``: the same numbers."""
+    the dynamics and ``simulate``: the same numbers as no current (bit for bit, compiled)
+    and as the file."""
     sw = _script()
-    now = sw.compute([0.0, 0.0, 0.0])
-    _compare(now, frozen, sorted(frozen))
+    zero = sw.compute([0.0, 0.0, 0.0])
+    _compare(zero, frozen, sorted(frozen))
+    _compare(zero, sw.compute(None), sorted(frozen), exact=compiler_available(COMPILER))
