@@ -25,7 +25,9 @@ evaluations) and ``ipopt_internal_s`` (the rest of IPOPT, mostly MUMPS factorisa
 Both programs hand IPOPT the same sparse KKT structure, so at equal iteration counts our
 speed-up over a reference cannot exceed ``reference time / reference ipopt_internal``
 (reported as ``speedup_ceiling_at_equal_iterations``): faster evaluation removes only
-the evaluation part.
+the evaluation part. Our solves also report ``system_s`` and ``minor_faults`` (kernel time
+and page faults during the solve: memory that MUMPS's factorisations fault in afresh, see
+``problems.trajectory.ipopt.MUMPS_MEM_PERCENT``).
 
 Solves: ``cold`` from the same kinematic guess; ``warm`` re-plans a slightly changed
 request (start position offsets of 6 / 3 mm, a joint 3 mrad off, 1.5 cm/s surge):
@@ -87,14 +89,18 @@ def _perturbed(dyn, q0, ee_ref, change):
     return q1, w1, ee_ref + (dyn.ee_position(q1) - ee_ref[0])
 
 
-def _clock() -> tuple[float, float]:
-    return time.perf_counter(), time.process_time()
+def _clock() -> tuple[float, float, float, int]:
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return time.perf_counter(), time.process_time(), usage.ru_stime, usage.ru_minflt
 
 
-def _summary(res, t0: tuple[float, float]) -> dict:
+def _summary(res, t0: tuple[float, float, float, int]) -> dict:
+    usage = resource.getrusage(resource.RUSAGE_SELF)
     return {
         "time_s": time.perf_counter() - t0[0],
         "cpu_s": time.process_time() - t0[1],
+        "system_s": usage.ru_stime - t0[2],  # kernel time (page faults, mostly)
+        "minor_faults": usage.ru_minflt - t0[3],
         "ipopt_s": res.ipopt_time,
         "eval_s": res.eval_time,
         "ipopt_internal_s": res.ipopt_time - res.eval_time,

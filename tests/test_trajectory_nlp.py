@@ -191,6 +191,25 @@ def test_warm_start_takes_fewer_iterations_than_cold(nlp, request_data, solved):
     assert warm.objective <= 1.05 * cold.objective
 
 
+def test_a_short_mumps_workspace_is_regrown_and_changes_nothing(
+    nlp, request_data, solved, monkeypatch
+):
+    """``MUMPS_MEM_PERCENT`` trades IPOPT's default 1000 % of extra MUMPS workspace for
+    fewer page faults; it is safe because a factorisation that runs short is redone with
+    twice the percentage. At 1 % this request runs short several times (IPOPT ends at
+    128 %): it must still end at the same optimum (the redone factorisations may differ in
+    their last digits, so the iterations may differ by a few)."""
+    import problems.trajectory.ipopt as ipopt_module
+
+    monkeypatch.setattr(ipopt_module, "MUMPS_MEM_PERCENT", 1)
+    assert ipopt_module.ipopt_options(NLPSettings())["mumps_mem_percent"] == 1
+    d = request_data
+    res = nlp.solve(d["t"], d["ee_ref"], d["q0"], masks=d["masks"])
+    assert res.success
+    assert res.objective == pytest.approx(solved.objective, rel=1e-6)
+    assert np.max(np.abs(res.q - solved.q)) < 1e-4
+
+
 def test_primal_warm_start_from_any_trajectory(nlp, request_data, solved):
     d = request_data
     src = {"t": solved.t, "q": solved.q, "w": solved.w, "w_dot": solved.w_dot, "F": solved.F}

@@ -25,9 +25,17 @@ if TYPE_CHECKING:
     from problems.trajectory.bounds import Bounds
     from problems.trajectory.built import BuiltNLP
 
-__all__ = ["SUCCESS", "TIMEOUT", "IpoptRun", "ipopt_options", "run_ipopt"]
+__all__ = ["MUMPS_MEM_PERCENT", "SUCCESS", "TIMEOUT", "IpoptRun", "ipopt_options", "run_ipopt"]
 
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+#: MUMPS's workspace above its own estimate [%] (IPOPT's default is 1000). Every
+#: factorisation allocates the workspace afresh, and glibc hands a block that large back
+#: to the system when it is freed, so the next factorisation faults it in again,
+#: zero-filled. Measured on the paper robot at N = 200 (cold, no faults): 570,000 minor
+#: page faults and 1.5 s of system time at 1000 %, 37,000 and 0.24 s at 100 %, and the
+#: solve 18-20 % faster with the same iterates. Should MUMPS run short (pivoting beyond
+#: its estimate), IPOPT doubles the percentage and factorises again.
+MUMPS_MEM_PERCENT = 100
 TIMEOUT = ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")
 # IPOPT ended before (or outside) its iterations: never a statement about the request
 _SETUP_FAILURES = (
@@ -64,6 +72,7 @@ def ipopt_options(
             mumps_scaling=0,
             mumps_permuting_scaling=0,
             mumps_pivot_order=2,  # AMF: about 15 % faster factorisations than auto here
+            mumps_mem_percent=MUMPS_MEM_PERCENT,
         )
     elif st.linear_solver.startswith("ma") and os.environ.get(HSL_LIBRARY_ENV):
         opts["hsllib"] = os.environ[HSL_LIBRARY_ENV]
