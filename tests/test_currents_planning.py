@@ -177,13 +177,28 @@ def test_a_batch_sweep_carries_the_environment_to_every_job():
 def test_the_nlp_refuses_before_it_builds(paper_robot, monkeypatch, faults, environment, field):
     """A current the healthy thrusters cannot hold, or faults that leave a direction
     without authority, are refused before any NLP build (a cache miss compiles for
-    seconds: a request that cannot be planned must not pay for one)."""
+    seconds: a request that cannot be planned must not pay for one) and before the
+    closed-form initial guess (the refusal is the NLP's own, with its reserve)."""
+    from planner.methods.pseudoinverse import Pseudoinverse
+    from planner.methods.udmp_closed_form import UDMPClosedForm
     from problems.trajectory import TrajectoryNLP
 
     def no_build(*args, **kwargs):
         raise AssertionError("the NLP was built for a request it refuses")
 
+    def no_guess(*args, **kwargs):
+        raise AssertionError("an initial guess was planned for a request the NLP refuses")
+
     monkeypatch.setattr(TrajectoryNLP, "build", no_build)
+    monkeypatch.setattr(UDMPClosedForm, "plan", no_guess)
+    monkeypatch.setattr(Pseudoinverse, "plan", no_guess)
     with pytest.raises(InfeasibleProblemError) as info:
-        planner.plan(paper_robot, RAMPED, method="udmp-nlp", faults=faults, environment=environment)
+        planner.plan(
+            paper_robot,
+            RAMPED,
+            method="udmp-nlp",
+            faults=faults,
+            environment=environment,
+            options={"initial_guess": "udmp-closed-form"},
+        )
     assert info.value.field.startswith(field)

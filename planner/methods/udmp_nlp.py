@@ -83,16 +83,8 @@ class UDMPNLP(PlanningMethod):
         if catch_up is None and hint is not None and hint[0] > _START_VELOCITY_JUMP:
             # A velocity jump at t = 0 needs an impulse: refuse before spending an IPOPT run.
             raise InfeasibleProblemError(f"task: {hint[1]}", field="task")
-        warm = None
-        if ctx.warm_start is not None:  # a re-plan: the plan it replaces
-            warm = reallocated_start(
-                ctx.warm_start, robot, ctx.dynamics, ctx.faults, t[0], options.thrust_reserve
-            )
-        elif options.initial_guess != "ik":
-            guesser = _GUESSES[options.initial_guess]
-            grid = ctx.on_grid(t, _on_grid(task, t, N))
-            warm = guesser.plan(grid, guesser.options(None))
-        # What needs no NLP is refused before its build (a cache miss compiles for seconds).
+        # What needs no NLP is refused before its build (a cache miss compiles for seconds)
+        # and before the re-plan's start or the closed-form guess are computed.
         holding = check_request_authority(
             ctx.dynamics,
             ctx.q0,
@@ -104,6 +96,15 @@ class UDMPNLP(PlanningMethod):
             options.heading_band,
         )
         checked: HoldingLoad | bool = True if holding is None else holding
+        warm = None
+        if ctx.warm_start is not None:  # a re-plan: the plan it replaces
+            warm = reallocated_start(
+                ctx.warm_start, robot, ctx.dynamics, ctx.faults, t[0], options.thrust_reserve
+            )
+        elif options.initial_guess != "ik":
+            guesser = _GUESSES[options.initial_guess]
+            grid = ctx.on_grid(t, _on_grid(task, t, N))
+            warm = guesser.plan(grid, guesser.options(None))
         nlp = TrajectoryNLP.build(robot, N, _build_options(options.build, ctx.environment))
         ctx.deadline.check(f"before the NLP solve (build {nlp.build_time:.3g} s)")
         try:
