@@ -98,27 +98,13 @@ def test_plan_matches_the_frozen_reference(case, frozen, dynamics):
     assert abs(unmet - ref_unmet) <= TOL["frozen_plan"] * max(1.0, ref_unmet)
 
 
-def _benchmark():
-    """``benchmarks/closed_form.py``, which keeps the interpreted implementation."""
-    import importlib.util
-    import sys
-
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "closed_form.py"
-    spec = importlib.util.spec_from_file_location("closed_form_benchmark", path)
-    mod = importlib.util.module_from_spec(spec)
-    saved = list(sys.path)
-    try:
-        spec.loader.exec_module(mod)
-    finally:
-        sys.path[:] = saved
-    return mod
-
-
 @pytest.mark.parametrize("cid", sorted(TOL_ROUNDING))
-def test_rounding_decided_cases_match_the_interpreted_plan_on_this_machine(cid, dynamics):
+def test_rounding_decided_cases_match_the_interpreted_plan_on_this_machine(
+    cid, dynamics, load_benchmark
+):
     """Where the file can only be met loosely (its machine's rounding), the compiled plan
     must still agree with the interpreted implementation computed here."""
-    bench = _benchmark()
+    bench = load_benchmark("closed_form")
     case = next(c for c in bench.CASES if c["id"] == cid)
     dyn = dict(dynamics)
     after = bench.plan_case(case, dyn)

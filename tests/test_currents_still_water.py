@@ -17,8 +17,6 @@ file was written; the interpreted fallback rounds the two paths differently, the
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -29,19 +27,6 @@ from problems.trajectory.compile import compiler_available
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "still_water_reference.npz"
-
-
-def _script():
-    spec = importlib.util.spec_from_file_location(
-        "still_water", ROOT / "benchmarks" / "still_water.py"
-    )
-    mod = importlib.util.module_from_spec(spec)
-    saved = list(sys.path)
-    try:
-        spec.loader.exec_module(mod)
-    finally:
-        sys.path[:] = saved
-    return mod
 
 
 @pytest.fixture(scope="module")
@@ -59,18 +44,18 @@ def _compare(now: dict, ref: dict, keys: list[str], exact: bool = False) -> None
             assert np.abs(now[k] - ref[k]).max() <= 1e-9 * scale, k
 
 
-def test_no_current_is_todays_still_water(frozen):
-    sw = _script()
+def test_no_current_is_todays_still_water(frozen, load_benchmark):
+    sw = load_benchmark("still_water")
     now = sw.compute(None)
     assert set(now) == set(frozen)
     _compare(now, frozen, sorted(frozen))
 
 
-def test_zero_current_is_still_water(frozen):
+def test_zero_current_is_still_water(frozen, load_benchmark):
     """``environment.current = [0, 0, 0]`` for every method, ``current = [0, 0, 0]`` for
     the dynamics and ``simulate``: the same numbers as no current (bit for bit, compiled)
     and as the file."""
-    sw = _script()
+    sw = load_benchmark("still_water")
     zero = sw.compute([0.0, 0.0, 0.0])
     _compare(zero, frozen, sorted(frozen))
     _compare(zero, sw.compute(None), sorted(frozen), exact=compiler_available(COMPILER))
