@@ -263,7 +263,7 @@ def _replan_fields(args: argparse.Namespace) -> dict:
 
 def run_request(args: argparse.Namespace) -> int:
     """Ask the service for one plan; print a JSON summary; save it with ``--out``."""
-    from service.client import PlannerClient, request_faults
+    from service.client import PlannerClient
 
     try:
         task = task_spec(args.task, args.task_params)
@@ -282,18 +282,17 @@ def run_request(args: argparse.Namespace) -> int:
             config=args.config,
             service_id=args.service_id,
         ) as client:
-            fields = {
-                "robot": args.robot,
-                "task": task,
-                "method": args.method,
-                "faults": request_faults(faults),
-                "options": options,
-                "allowed_planning_time": args.allowed_planning_time or client.default_budget(),
-                "id": args.id,
-                "environment": environment,
+            request = client.plan_request(
+                args.robot,
+                task,
+                args.method,
+                faults=faults,
+                options=options,
+                allowed_planning_time=args.allowed_planning_time,
+                id=args.id,
+                environment=environment,
                 **extra,
-            }
-            request = wire.PlanRequest(**{k: v for k, v in fields.items() if v is not None})
+            )
             plan = client.plan_reply(request).plan
     except UVMSPlannerError as exc:
         print(json.dumps({"error": exc.to_dict()}), file=sys.stderr)

@@ -250,7 +250,8 @@ class PlannerClient:
         id: str | None = None,
         environment: Mapping[str, Any] | None = None,
     ) -> Any:
-        """Ask for a plan (the arguments of ``planner.plan``).
+        """Ask for a plan (the arguments of ``planner.plan``; the request is
+        :meth:`plan_request`'s).
 
         Parameters
         ----------
@@ -288,6 +289,45 @@ class PlannerClient:
         InvalidRequestError
             The request is malformed (checked here, before it is sent).
         """
+        request = self.plan_request(
+            robot,
+            task,
+            method,
+            faults=faults,
+            start_state=start_state,
+            actuator_limits=actuator_limits,
+            options=options,
+            allowed_planning_time=allowed_planning_time,
+            id=id,
+            environment=environment,
+        )
+        return self.plan_reply(request).plan
+
+    def plan_request(
+        self,
+        robot: str,
+        task: str | Mapping[str, Any],
+        method: str = "udmp-closed-form",
+        *,
+        faults: Sequence[Any] = (),
+        start_state: Mapping[str, ArrayLike] | None = None,
+        actuator_limits: Any = None,
+        options: Mapping[str, Any] | None = None,
+        allowed_planning_time: float | None = None,
+        id: str | None = None,
+        environment: Mapping[str, Any] | None = None,
+        replan: Mapping[str, Any] | None = None,
+    ) -> wire.PlanRequest:
+        """The :class:`~planner.requests.PlanRequest` of :meth:`plan`'s arguments (checked
+        here; ``allowed_planning_time`` defaults to :meth:`default_budget`), with an
+        optional ``replan`` block (``{"from", "t", "origin"}``, see :meth:`replan`), for
+        :meth:`plan_reply`.
+
+        Raises
+        ------
+        InvalidRequestError
+            The request is malformed.
+        """
         fields = {
             "robot": robot,
             "task": dict(task) if isinstance(task, Mapping) else task,
@@ -298,14 +338,14 @@ class PlannerClient:
             "actuator_limits": actuator_limits,
             "options": dict(options) if options is not None else None,
             "environment": dict(environment) if environment is not None else None,
+            "replan": dict(replan) if replan is not None else None,
             "allowed_planning_time": (
                 allowed_planning_time
                 if allowed_planning_time is not None
                 else self.default_budget()
             ),
         }
-        request = wire.PlanRequest(**{k: v for k, v in fields.items() if v is not None})
-        return self.plan_reply(request).plan
+        return wire.PlanRequest(**{k: v for k, v in fields.items() if v is not None})
 
     def plan_reply(self, request: wire.PlanRequest) -> wire.PlanReply:
         """Send a :class:`~planner.requests.PlanRequest`; return the decoded reply (the
