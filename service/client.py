@@ -318,16 +318,9 @@ class PlannerClient:
         environment: Mapping[str, Any] | None = None,
         replan: Mapping[str, Any] | None = None,
     ) -> wire.PlanRequest:
-        """The :class:`~planner.requests.PlanRequest` of :meth:`plan`'s arguments (checked
-        here; ``allowed_planning_time`` defaults to :meth:`default_budget`), with an
-        optional ``replan`` block (``{"from", "t", "origin"}``, see :meth:`replan`), for
-        :meth:`plan_reply`.
-
-        Raises
-        ------
-        InvalidRequestError
-            The request is malformed.
-        """
+        """The :class:`~planner.requests.PlanRequest` of :meth:`plan`'s arguments, for
+        :meth:`plan_reply`, with an optional ``replan`` block (``{"from", "t", "origin"}``,
+        see :meth:`replan`); checked here (``InvalidRequestError``)."""
         fields = {
             "robot": robot,
             "task": dict(task) if isinstance(task, Mapping) else task,
