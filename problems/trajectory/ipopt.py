@@ -32,9 +32,10 @@ SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: factorisation allocates the workspace afresh, and glibc hands a block that large back
 #: to the system when it is freed, so the next factorisation faults it in again,
 #: zero-filled. Measured on the paper robot at N = 200 (cold, no faults): 570,000 minor
-#: page faults and 1.5 s of system time at 1000 %, 37,000 and 0.24 s at 100 %, and the
-#: solve 18-20 % faster with the same iterates. Should MUMPS run short (pivoting beyond
-#: its estimate), IPOPT doubles the percentage and factorises again.
+#: page faults and 1.5 s of system time at 1000 %, 37,000 and 0.24 s at 100 %; cold
+#: solves 13-28 % faster (``benchmarks/nlp.py``, N = 200) with the same iterates. Should
+#: MUMPS run short (pivoting beyond its estimate), IPOPT doubles the percentage and
+#: factorises again.
 MUMPS_MEM_PERCENT = 100
 TIMEOUT = ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")
 # IPOPT ended before (or outside) its iterations: never a statement about the request
