@@ -198,3 +198,28 @@ def test_a_plan_that_does_not_record_its_task_is_refused(first, state):
     with pytest.raises(InvalidRequestError) as err:
         planner.replan(old, T_NOW, state)
     assert err.value.field == "previous" and "TaskAnchor" in err.value.message
+
+
+def test_the_replan_start_allocates_the_forces_of_the_current(paper_robot, paper_dyn):
+    """``reallocated_start`` in a current: the start thrust supplies the generalised forces
+    of the previous trajectory in that water (as the NLP's rows have them), not those of
+    still water. A vehicle holding the home pose in 0.2 m/s across: ``E F`` equals the
+    inverse dynamics in the current to the QP's accuracy and is tens of newtons away from
+    still water's (the drag of the water on the hull)."""
+    from types import SimpleNamespace
+
+    from planner.methods._nlp_replan import reallocated_start
+
+    t = np.linspace(0.0, 2.0, 5)
+    home = np.tile(np.asarray(paper_robot.home_q, dtype=float), (t.size, 1))
+    still = SimpleNamespace(t=t, q=home, w=np.zeros_like(home), w_dot=np.zeros_like(home))
+    current = np.array([0.0, 0.2, 0.0])
+    start = reallocated_start(still, paper_robot, paper_dyn, (), 0.0, 0.1, current)
+    E = np.asarray(paper_robot.allocation_matrix)
+    supplied = start["F"] @ E.T
+    in_current = paper_dyn.inverse_dynamics(home, still.w, still.w_dot, current=current)
+    in_still = paper_dyn.inverse_dynamics(home, still.w, still.w_dot)
+    assert np.abs(supplied - in_current).max() < 1e-3 * np.abs(in_current).max()
+    assert np.abs(supplied - in_still)[:, :3].max() > 10.0
+    default = reallocated_start(still, paper_robot, paper_dyn, (), 0.0, 0.1)
+    assert np.abs(default["F"] @ E.T - in_still).max() < 1e-3 * np.abs(in_still).max()

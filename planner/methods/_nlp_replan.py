@@ -20,9 +20,10 @@ Warm start: primal only, thrust re-allocated
 The previous plan's joint trajectory (in task time, so no shift is needed: the solver
 resamples it onto the new grid; node 0 is the measured state, fixed by its bounds) with
 its thrust **re-allocated** for the new faults: the generalised forces of the previous
-trajectory (inverse dynamics at its nodes) allocated by the allocation QP over the
-actuators healthy at each node, within ``1 - thrust_reserve`` of their limits. Without
-the re-allocation the failed thrusters' share is simply missing from the start point.
+trajectory (inverse dynamics at its nodes, in the request's current) allocated by the
+allocation QP over the actuators healthy at each node, within ``1 - thrust_reserve`` of
+their limits. Without the re-allocation the failed thrusters' share is simply missing
+from the start point.
 
 Measured on paper-uvms, ramped square planned at ``N = 200`` without faults, re-planned
 at 4, 6 and 8 s with T1 + T5 failed and the state perturbed (2 cm, 5 cm/s, 1 deg),
@@ -106,6 +107,7 @@ def reallocated_start(
     faults: Any,
     t_from: float,
     reserve: float,
+    current: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """The previous plan from ``t_from`` [s] on as a primal start ``{t, q, w, w_dot, F}``
     with its thrust re-allocated for ``faults`` (see the module notes).
@@ -121,6 +123,9 @@ def reallocated_start(
         it.
     reserve
         The thrust reserve (share of each limit left free), ``[0, 0.9]``.
+    current
+        (3,) water velocity, NED [m/s], or None (still water): the generalised forces are
+        those of the previous trajectory in this current, as the NLP's rows have them.
 
     Returns
     -------
@@ -131,7 +136,7 @@ def reallocated_start(
     k0 = max(0, int(np.searchsorted(t, t_from, side="right")) - 1)
     t = t[k0:]
     q, w, w_dot = (np.asarray(getattr(previous, k), dtype=float)[k0:] for k in ("q", "w", "w_dot"))
-    tau = np.atleast_2d(dyn.inverse_dynamics(q, w, w_dot))  # (K, 6+n)
+    tau = np.atleast_2d(dyn.inverse_dynamics(q, w, w_dot, current=current))  # (K, 6+n)
     masks = np.atleast_2d(robot.fault_mask(faults, t))  # (K, p)
     backend = bounded_backend()
     limits = (1.0 - reserve) * np.asarray(robot.actuator_limits, dtype=float)

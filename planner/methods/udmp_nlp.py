@@ -99,7 +99,13 @@ class UDMPNLP(PlanningMethod):
         warm = None
         if ctx.warm_start is not None:  # a re-plan: the plan it replaces
             warm = reallocated_start(
-                ctx.warm_start, robot, ctx.dynamics, ctx.faults, t[0], options.thrust_reserve
+                ctx.warm_start,
+                robot,
+                ctx.dynamics,
+                ctx.faults,
+                t[0],
+                options.thrust_reserve,
+                ctx.environment.current_ned,
             )
         elif options.initial_guess != "ik":
             guesser = _GUESSES[options.initial_guess]
