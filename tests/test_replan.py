@@ -115,14 +115,39 @@ def test_a_later_replan_reuses_the_same_build(first, paper_dyn):
     assert again.stats["status"] == "ok"
 
 
-def test_horizon_classes_are_nearest_in_ratio():
+def test_horizon_classes_are_never_coarser_than_the_previous_plan():
+    """The smallest class whose step is within 5 % of the previous plan's, or finer."""
     step = 12.5 / 200
-    # wanted steps 104, 136 (100 is 1.36x off, 200 1.47x), 72 (100: 1.39x, 50: 1.44x),
-    # 32 (25: 1.28x, 50: 1.56x), 8, and 400 (beyond the largest class)
+    # wanted steps 104 (100 is 4 % coarser: taken), 136, 72, 32, 8, and 400 (beyond the
+    # largest class: 200, the only case coarser than the previous plan)
     spans = (6.5, 8.5, 4.5, 2.0, 0.5, 25.0)
-    assert [horizon_intervals(s, step) for s in spans] == [100, 100, 100, 25, 8, 200]
+    assert [horizon_intervals(s, step) for s in spans] == [100, 140, 70, 35, 8, 200]
     assert set(HORIZON_CLASSES) >= {8, 25, 100, 200}
-    assert {horizon_intervals(12.5 - t, 12.5 / 200) for t in (4.0, 6.0, 8.0)} == {100}
+    for span in np.linspace(0.3, 12.4, 60):  # every horizon of a 12.5 s task
+        n = horizon_intervals(span, step)
+        assert span / n <= 1.05 * step or n == max(HORIZON_CLASSES)
+        finer = [c for c in HORIZON_CLASSES if c < n]
+        assert not finer or span / max(finer) > 1.05 * step  # the smallest such class
+    assert [horizon_intervals(12.5 - t, step) for t in (4.0, 6.0, 8.0)] == [140, 100, 70]
+
+
+def test_a_replan_keeps_the_plan_it_replaces_resolved(paper_robot, paper_dyn):
+    """A default plan (``N = 100``, 0.125 s) re-planned at 4 s with T1 + T5 failed: the
+    horizon (8.5 s) gets 70 intervals (0.121 s), where the old nearest-in-ratio class of
+    50 (0.17 s, under two nodes per period of the square's 3 Hz content) made an
+    objective of 112 in 299 iterations with node-to-node alternating joint accelerations.
+    Measured now: 15.5 in 29 iterations (the same re-plan of an ``N = 200`` plan at 140
+    intervals: 8.8)."""
+    first = planner.plan(paper_robot, TASK, method="udmp-nlp", dynamics=paper_dyn)
+    assert first.stats["intervals"] == 100
+    again = planner.replan(
+        first, 4.0, _state_at(first, 4.0, 1), faults=[("T1", 4.0), ("T5", 4.0)], dynamics=paper_dyn
+    )
+    assert again.stats["replan"]["intervals"] == 70 and again.stats["status"] == "ok"
+    # at most 1.5x the first plan's cost per second over the 8.5 s (measured: 0.9x)
+    assert again.stats["objective"] < 1.5 * first.stats["objective"] * 8.5 / 12.5
+    a = again.w_dot[:, 6:]  # joint accelerations: not alternating (measured 0.8; was 2.1)
+    assert np.mean(np.abs(np.diff(a, axis=0))) < np.mean(np.abs(a[1:] + a[:-1]))
 
 
 def test_a_replan_of_the_replan_keeps_the_origin_and_heading(replanned, paper_dyn, first):

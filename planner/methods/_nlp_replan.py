@@ -6,14 +6,24 @@ A re-plan covers the rest of the task, ``t_now .. T``, a horizon that shrinks as
 goes on. Every ``N`` is its own assembled NLP (the compiled stage functions are shared by
 every ``N``, see :mod:`problems.trajectory.build`, but assembling a new ``N`` and making
 its IPOPT instance costs 0.15-0.3 s and memory). A re-plan therefore picks ``N`` from a
-few **length classes**, :data:`HORIZON_CLASSES` (8, 16, 25, 50, 100, 200), the one
-nearest (in ratio) to the remaining time over the previous plan's step: each class is
+few **length classes**, :data:`HORIZON_CLASSES` (8 to 200, about sqrt(2) apart): the
+smallest whose step is **not coarser than the previous plan's** (5 % allowed), so the
+re-plan resolves the task at least as finely as the plan it replaces. Each class is
 assembled once per process and then re-used by every re-plan, whatever ``t_now``. The
-grid step then differs from the previous plan's by at most a factor 1.4; the paper's
-ramped square planned at ``N = 200`` and re-planned at 4, 6 or 8 s always lands on
-``N = 100``. Fixing or padding the elapsed part of a full-length NLP instead would keep
-one build but pay for the whole horizon at every iteration (IPOPT's sparse
-factorisation, about 90 % of a solve, grows with ``N``): twice the work at mid-task.
+paper's ramped square planned at ``N = 200`` and re-planned at 4, 6 or 8 s lands on
+``N = 140``, ``100`` and ``70``. Fixing or padding the elapsed part of a full-length NLP
+instead would keep one build but pay for the whole horizon at every iteration (IPOPT's
+sparse factorisation, about 90 % of a solve, grows with ``N``): twice the work at
+mid-task.
+
+Why never coarser: the ramped square's reference (a Fourier series to 3 Hz) carries its
+acceleration up to that frequency, and the trapezoidal rule needs about five nodes per
+period of it; below that the plan's accelerations alternate from node to node and its
+objective grows (full plans: 16.3 at ``N = 200``, 25.3 at 100, 72.8 at 50). The classes
+used to be 8, 16, 25, 50, 100, 200, picked nearest in ratio (up to 1.4x coarser): a plan
+made at ``N = 100`` and re-planned at 4.0 s with T1 + T5 failed got ``N = 50``, 299 IPOPT
+iterations (5.6 s) and an objective of 112 (11 times that of the same re-plan of an
+``N = 200`` plan); now ``N = 70``: see the measurements in the README.
 
 Warm start: primal only, thrust re-allocated
 --------------------------------------------
@@ -50,7 +60,6 @@ optimum (the ramped square's plan sits on the -45 deg edge at 8.8 s).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -68,7 +77,10 @@ __all__ = [
 ]
 
 #: Re-plan horizons ``N`` (intervals), each assembled once per process.
-HORIZON_CLASSES = (8, 16, 25, 50, 100, 200)
+HORIZON_CLASSES = (8, 12, 16, 25, 35, 50, 70, 100, 140, 200)
+#: A re-plan's step may exceed the previous plan's by this share (so that 6.5 s left of
+#: a 12.5 s plan at ``N = 200`` takes 100 intervals, not 200).
+_COARSER = 0.05
 #: Settings of every re-plan (unless the request sets them).
 REPLAN_SETTINGS: dict[str, Any] = {"tol": 1e-4}
 #: Settings of a re-plan from a primal warm start (unless the request sets them).
@@ -80,24 +92,27 @@ WARM_REPLAN_SETTINGS: dict[str, Any] = {
 
 
 def horizon_intervals(span: float, step: float) -> int:
-    """The length class (:data:`HORIZON_CLASSES`) nearest in ratio to ``span / step``.
+    """The smallest length class (:data:`HORIZON_CLASSES`) whose step ``span / N`` is at
+    most ``step`` (5 % allowed); the largest class when none is that fine.
 
     Parameters
     ----------
     span
         The re-plan's horizon [s], ``> 0``.
     step
-        The grid step to keep about [s] (the previous plan's), ``> 0``.
+        The previous plan's grid step [s], ``> 0``.
 
     Examples
     --------
-    >>> horizon_intervals(6.5, 12.5 / 200)   # 104 steps
+    >>> horizon_intervals(6.5, 12.5 / 200)   # 104 steps of the previous plan's size
     100
-    >>> horizon_intervals(6.5, 12.5 / 100)   # 52
-    50
+    >>> horizon_intervals(8.5, 12.5 / 200)   # 136
+    140
+    >>> horizon_intervals(8.3, 12.5 / 100)   # 66.4
+    70
     """
-    wanted = max(span / step, 1.0)
-    return min(HORIZON_CLASSES, key=lambda n: abs(math.log(n / wanted)))
+    wanted = span / (step * (1.0 + _COARSER))
+    return next((n for n in HORIZON_CLASSES if n >= wanted), HORIZON_CLASSES[-1])
 
 
 def reallocated_start(
