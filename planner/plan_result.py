@@ -19,6 +19,7 @@ from models._arrays import readonly as _ro
 from models.errors import PlanFileError
 from planner.plan_file import ARRAYS as _ARRAYS
 from planner.plan_file import PLAN_FORMAT, read_plan_file
+from planner.tasks.spectrum import describe_grid
 
 __all__ = ["PLAN_FORMAT", "Plan", "describe_violation"]
 
@@ -188,6 +189,8 @@ class Plan:
         over = m.get("actuators_over_limits")
         if over:
             rows.append(("over limits", ", ".join(over)))
+        if self.stats.get("grid"):
+            rows.append(("grid", describe_grid(self.stats["grid"])))
         for v in self.stats.get("violations") or ():
             rows.append(("VIOLATION", describe_violation(v)))
         return rows

@@ -314,8 +314,9 @@ def run_request(args: argparse.Namespace) -> int:
         "metrics": wire.to_jsonable(plan.metrics),
         "out": args.out,
     }
-    if "replan" in plan.stats:
-        summary["replan"] = wire.to_jsonable(plan.stats["replan"])
+    for key in ("grid", "replan"):
+        if key in plan.stats:
+            summary[key] = wire.to_jsonable(plan.stats[key])
     print(json.dumps(summary, indent=2))
     return 0
 

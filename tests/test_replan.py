@@ -140,10 +140,13 @@ def test_a_replan_keeps_the_plan_it_replaces_resolved(paper_robot, paper_dyn):
     intervals: 8.8)."""
     first = planner.plan(paper_robot, TASK, method="udmp-nlp", dynamics=paper_dyn)
     assert first.stats["intervals"] == 100
+    assert first.stats["grid"]["resolved"] is False  # 2.7 nodes per period of 2.96 Hz
+    assert any(k == "grid" and "UNDER-RESOLVED" in v for k, v in first.summary_rows())
     again = planner.replan(
         first, 4.0, _state_at(first, 4.0, 1), faults=[("T1", 4.0), ("T5", 4.0)], dynamics=paper_dyn
     )
     assert again.stats["replan"]["intervals"] == 70 and again.stats["status"] == "ok"
+    assert again.stats["grid"]["step"] == pytest.approx(8.5 / 70)
     # at most 1.5x the first plan's cost per second over the 8.5 s (measured: 0.9x)
     assert again.stats["objective"] < 1.5 * first.stats["objective"] * 8.5 / 12.5
     a = again.w_dot[:, 6:]  # joint accelerations: not alternating (measured 0.8; was 2.1)

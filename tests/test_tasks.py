@@ -548,3 +548,40 @@ def test_params_only_for_named_tasks_and_bad_times():
     with pytest.raises(InvalidRequestError) as e:
         task.evaluate(0.0, 4)
     assert e.value.field == "derivative"
+
+
+def test_acceleration_bandwidth_is_where_the_energy_share_is_reached():
+    """Two harmonics of a 10 s period, 1 Hz and 4 Hz, whose accelerations carry 99.75 % and
+    0.25 % of the energy: the 99 % bandwidth is the first (to the spectrum's resolution,
+    0.1 Hz, widened by the Hann window), the 99.9 % one the second."""
+    from planner.tasks import FourierSeries
+    from planner.tasks.spectrum import acceleration_bandwidth
+
+    P = 10.0
+    w1, w4 = 2 * math.pi * 1.0, 2 * math.pi * 4.0
+    b = np.zeros((40, 3))
+    b[9, 0] = 1.0 / w1**2  # harmonic 10: 1 Hz, acceleration amplitude 1
+    b[39, 1] = 0.05 / w4**2  # harmonic 40: 4 Hz, acceleration amplitude 0.05 (0.25 %)
+    curve = FourierSeries(P, np.zeros(3), np.zeros((40, 3)), b)
+    assert abs(acceleration_bandwidth(curve, 0.0, P) - 1.0) <= 0.2
+    assert abs(acceleration_bandwidth(curve, 0.0, P, share=0.999) - 4.0) <= 0.2
+
+
+def test_the_square_needs_five_nodes_per_period_of_its_3_hz_content():
+    """The paper's square is a Fourier series to 3 Hz (30 harmonics of 10 s) whose
+    acceleration is spread over all of them: the default N = 100 over the ramped 12.5 s
+    puts 2.7 nodes in a period (under-resolved), 185 intervals resolve it; the circle
+    (one harmonic of 20 s) is resolved by any grid in use."""
+    from planner.tasks.spectrum import describe_grid, grid_resolution
+
+    square = load_task("square", ramp=True)
+    g = grid_resolution(square, np.linspace(0.0, square.duration, 101))
+    assert 2.5 <= g.bandwidth <= 3.05 and not g.resolved
+    assert g.nodes_per_period == pytest.approx(1.0 / (g.bandwidth * 0.125))
+    assert g.intervals_to_resolve == math.ceil(5 * g.bandwidth * 12.5)
+    assert "UNDER-RESOLVED" in describe_grid(g.as_dict())
+    assert grid_resolution(square, np.linspace(0.0, square.duration, 201)).resolved
+    circle = load_task("circle")
+    c = grid_resolution(circle, np.linspace(0.0, circle.duration, 51))
+    assert c.resolved and c.bandwidth <= 0.15
+    assert json.loads(json.dumps(c.as_dict()))["resolved"] is True

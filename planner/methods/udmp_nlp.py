@@ -28,6 +28,7 @@ from planner.methods.udmp_closed_form import UDMPClosedForm
 from planner.requests.environment import Environment
 from planner.requests.options import NLPMethodOptions
 from planner.tasks import Task
+from planner.tasks.spectrum import grid_resolution
 from problems.trajectory.options import NLPOptions
 
 __all__ = ["UDMPNLP"]
@@ -147,6 +148,7 @@ class UDMPNLP(PlanningMethod):
             "intervals": N,
             "initial_guess": options.initial_guess,
             "cache": getattr(nlp, "cache_hit", ""),
+            "grid": grid_resolution(task, t).as_dict(),
         }
         if catch_up is not None:
             ee = np.asarray(ctx.dynamics.ee_position(np.asarray(res.q)))
