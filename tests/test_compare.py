@@ -200,3 +200,20 @@ def test_compare_all_writes_the_reproduction_page(tmp_path):
     compare_cli.add_arguments(parser)
     args = parser.parse_args(["--all", "--jobs", "1", "--no-plots", "--out", str(tmp_path / "o")])
     assert args.all and args.jobs == 1
+
+
+def test_the_report_names_an_under_resolved_planning_grid():
+    """A method whose plan carries ``stats["grid"]`` gets a line under "planning grids"
+    (the default NLP plan of the ramped square: 2.7 nodes per period, flagged)."""
+    from planner.comparison.report import _grid_lines
+    from planner.tasks import load_task
+    from planner.tasks.spectrum import grid_resolution
+
+    square = load_task("square", ramp=True)
+    grid = grid_resolution(square, np.linspace(0.0, 12.5, 101)).as_dict()
+    rows = {"pseudoinverse": {"plan_stats": {}}, "udmp-nlp": {"plan_stats": {"grid": grid}}}
+    lines = _grid_lines(rows)
+    assert lines[1] == "planning grids:" and len(lines) == 3
+    assert lines[2].startswith("  udmp-nlp: 0.125 s step, 2.7 nodes")
+    assert "UNDER-RESOLVED" in lines[2]
+    assert _grid_lines({"pseudoinverse": {"plan_stats": {}}}) == []

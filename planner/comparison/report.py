@@ -16,6 +16,7 @@ import numpy as np
 
 from planner.comparison.scenarios import Scenario
 from planner.comparison.unforeseen import replan_lines
+from planner.tasks.spectrum import describe_grid
 
 __all__ = [
     "TABLE_COLUMNS",
@@ -212,6 +213,7 @@ def report_text(scn: Scenario, table: dict, claims: list[dict], rows: dict) -> s
     if errs:
         out += ["", "failures:"] + [f"  {k}: {e}" for k, e in errs]
     out += _weights_lines(rows)
+    out += _grid_lines(rows)
     out += replan_lines(rows)
     if claims:
         out += ["", "paper's claims in this run:"]
@@ -252,6 +254,16 @@ def _weights_lines(rows: dict) -> list[str]:
     if not lines:
         return []
     return ["", "weights h_i of the weighted pseudoinverses (per coordinate):", *lines]
+
+
+def _grid_lines(rows: dict) -> list[str]:
+    """How each grid-planned method's grid samples the task (``stats["grid"]``), if any."""
+    lines = [
+        f"  {label}: {describe_grid(r['plan_stats']['grid'])}"
+        for label, r in rows.items()
+        if (r.get("plan_stats") or {}).get("grid")
+    ]
+    return ["", "planning grids:", *lines] if lines else []
 
 
 def jsonable(x: Any) -> Any:
