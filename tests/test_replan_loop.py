@@ -51,6 +51,22 @@ def test_the_switch_happens_after_the_detection_delay_plus_the_latency(fixed):
     assert event["switched"] == pytest.approx(2.5, abs=1e-9)
 
 
+def test_a_zero_latency_switches_at_the_detection_step(paper_robot, blind_plan):
+    """``latency = 0``: the answer is flown from the step that asked for it (the branch of
+    :meth:`~planner.simulation.replanning.Replanner._detected` that switches at once),
+    so the references change at 2.2 s, not one control step later."""
+    run = _run(paper_robot, blind_plan, ReplanPolicy(detection_delay=0.2, latency=0.0))
+    (event,) = run.metrics["replans"]
+    assert event["status"] == "switched" and event["latency"] == 0.0
+    assert event["switched"] == pytest.approx(2.2, abs=1e-9) == event["requested"]
+    k = int(np.argmin(np.abs(run.t - 2.2)))
+    old = interp_columns(blind_plan.t, blind_plan.q, run.t[k : k + 1])
+    assert np.abs(run.q_ref[k] - old[0]).max() > 1e-6  # the new plan from step k on
+    np.testing.assert_allclose(
+        run.q_ref[k - 1], interp_columns(blind_plan.t, blind_plan.q, run.t[k - 1 : k])[0], atol=1e-9
+    )
+
+
 def test_the_controller_allocates_around_the_fault_from_its_detection(fixed, paper_robot):
     t = fixed.t[: len(fixed.mask)]
     i = [paper_robot.actuator_names.index(n) for n in ("T1", "T5")]
