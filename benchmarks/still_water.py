@@ -38,6 +38,8 @@ import planner  # noqa: E402
 STRIDE = 5
 FAULTS = [("T1", 6.0), ("T5", 6.0)]
 TASK = {"name": "square", "params": {"ramp": True}}
+#: The NLP plan's intervals (its default when the file was frozen; now it follows the task).
+NLP_INTERVALS = 100
 METHODS = ("pseudoinverse", "udmp-closed-form", "udmp-nlp")
 
 
@@ -81,6 +83,8 @@ def compute(
     plans = {}
     for method in methods:
         kwargs = {} if env is None else {"environment": env}
+        if method == "udmp-nlp":  # the grid the file was frozen on (the former default)
+            kwargs["options"] = {"intervals": NLP_INTERVALS}
         p = planner.plan(robot, TASK, method=method, faults=FAULTS, dynamics=dyn, **kwargs)
         plans[method] = p
         idx = _rows(len(p.t))

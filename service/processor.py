@@ -72,10 +72,6 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 _TASK_CACHE_SIZE = 64
-#: Intervals of the ``udmp-nlp`` builds that :meth:`RequestProcessor.warm` loads: the
-#: method's default, ``min(100, grid intervals)``, for every named task, and the re-plan
-#: length class of such a plan re-planned at mid-task (:mod:`planner.methods._nlp_replan`).
-_WARM_NLP_INTERVALS = (100, 50)
 
 
 class RequestProcessor:
@@ -154,15 +150,18 @@ class RequestProcessor:
     def warm(self) -> None:
         """Load now what the first requests would otherwise wait for.
 
-        Every served robot, its dynamics and its default ``udmp-nlp`` build (from the
-        on-disk solver cache, compiled there on the first start). Called at ``serve``
-        time for each worker.
+        Every served robot, its dynamics and the ``udmp-nlp`` builds of the named tasks'
+        default grids (``planner.methods.udmp_nlp.named_task_intervals``; from the on-disk
+        solver cache, compiled there on the first start). Called at ``serve`` time for each
+        worker.
         """
+        from planner.methods.udmp_nlp import named_task_intervals
         from problems.trajectory import TrajectoryNLP
 
+        sizes = named_task_intervals()
         for name in self.robot_names():
             self.dynamics(name)
-            for N in _WARM_NLP_INTERVALS:
+            for N in sizes:
                 TrajectoryNLP.build(self.robot(name), N)
 
     # ----------------------------------------------------------------- caches

@@ -85,7 +85,9 @@ def test_a_current_beyond_the_thrusters_is_refused_with_direction_and_numbers(pa
     msg = info.value.message
     assert info.value.field == "environment.current"
     assert "2 m/s towards 000 deg" in msg and "cannot be held" in msg
-    assert "T1, T5 failed" in msg and "from t = 6." in msg  # holds until the faults
+    assert "T1, T5 failed" in msg  # holds until the faults, from the grid interval of 6 s
+    failed_from = float(msg.split("failed from t = ")[1].split(" s")[0])
+    assert 6.0 - 0.13 < failed_from <= 6.0
     assert "surge" in msg and "hold at most" in msg
     held = float(msg.split("hold at most ")[1].split(" m/s")[0])
     assert 0.5 < held < 2.0

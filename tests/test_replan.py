@@ -115,6 +115,25 @@ def test_a_later_replan_reuses_the_same_build(first, paper_dyn):
     assert again.stats["status"] == "ok"
 
 
+def test_the_default_grid_resolves_the_task():
+    """``default_intervals``: 5 nodes per period of the task's acceleration bandwidth,
+    within [100, 200] and the task's own grid: the ramped square (2.96 Hz over 12.5 s)
+    185, the paper's square (3 Hz, 10 s) 150, the circle and the line 100; a 3 s line's
+    grid (dt 0.05 s: 60 intervals) caps it."""
+    from planner.methods.udmp_nlp import default_intervals
+    from planner.tasks import load_task
+    from planner.tasks.spectrum import grid_resolution
+
+    cases = [({"ramp": True}, "square", 185), ({}, "square", 150), ({}, "circle", 100)]
+    cases += [({}, "line", 100), ({"duration": 3.0, "length": 1.0}, "line", 60)]
+    for params, name, expected in cases:
+        task = load_task(name, **params)
+        t = task.time_grid()
+        assert default_intervals(task, t) == expected, (name, params)
+    square = load_task("square", ramp=True)
+    assert grid_resolution(square, np.linspace(0.0, 12.5, 186)).resolved
+
+
 def test_horizon_classes_are_never_coarser_than_the_previous_plan():
     """The smallest class whose step is within 5 % of the previous plan's, or finer."""
     step = 12.5 / 200
@@ -132,14 +151,16 @@ def test_horizon_classes_are_never_coarser_than_the_previous_plan():
 
 
 def test_a_replan_keeps_the_plan_it_replaces_resolved(paper_robot, paper_dyn):
-    """A default plan (``N = 100``, 0.125 s) re-planned at 4 s with T1 + T5 failed: the
-    horizon (8.5 s) gets 70 intervals (0.121 s), where the old nearest-in-ratio class of
+    """A plan on 100 intervals (0.125 s; the default before it followed the task)
+    re-planned at 4 s with T1 + T5 failed: the horizon (8.5 s) gets 70 intervals
+    (0.121 s), where the old nearest-in-ratio class of
     50 (0.17 s, under two nodes per period of the square's 3 Hz content) made an
     objective of 112 in 299 iterations with node-to-node alternating joint accelerations.
     Measured now: 15.5 in 29 iterations (the same re-plan of an ``N = 200`` plan at 140
     intervals: 8.8)."""
-    first = planner.plan(paper_robot, TASK, method="udmp-nlp", dynamics=paper_dyn)
-    assert first.stats["intervals"] == 100
+    first = planner.plan(
+        paper_robot, TASK, method="udmp-nlp", options={"intervals": 100}, dynamics=paper_dyn
+    )
     assert first.stats["grid"]["resolved"] is False  # 2.7 nodes per period of 2.96 Hz
     assert any(k == "grid" and "UNDER-RESOLVED" in v for k, v in first.summary_rows())
     again = planner.replan(

@@ -31,12 +31,46 @@ from planner.tasks import Task
 from planner.tasks.spectrum import grid_resolution
 from problems.trajectory.options import NLPOptions
 
-__all__ = ["UDMPNLP"]
+__all__ = ["DEFAULT_INTERVALS", "UDMPNLP", "default_intervals", "named_task_intervals"]
 
 #: Closed-form methods that may give the NLP its primal initial guess.
 _GUESSES = {"udmp-closed-form": UDMPClosedForm(), "pseudoinverse": Pseudoinverse()}
 #: Largest end-effector velocity mismatch at t = 0 [m/s] that is handed to the solver.
 _START_VELOCITY_JUMP = 0.05
+
+
+#: The default ``intervals``: what resolves the task (:func:`grid_resolution`, 5 nodes per
+#: period of its acceleration bandwidth), but at least the first and at most the second
+#: (and never more than the task's own grid).
+DEFAULT_INTERVALS = (100, 200)
+
+
+def default_intervals(task: Task, t: np.ndarray) -> int:
+    """The default NLP grid ``N`` for ``task`` over its grid ``t`` [s] (see
+    :data:`DEFAULT_INTERVALS`): 100 for the circle and the line, 185 for the ramped square
+    (its 2.96 Hz content), 150 for the paper's 10 s square, 115 for ODIN's 400 s task.
+
+    >>> from planner.tasks import load_task
+    >>> square = load_task("square", ramp=True)
+    >>> default_intervals(square, square.time_grid())
+    185
+    """
+    t = np.asarray(t, dtype=float)
+    lo, hi = DEFAULT_INTERVALS
+    need = grid_resolution(task, np.linspace(t[0], t[-1], lo + 1)).intervals_to_resolve
+    return min(len(t) - 1, max(lo, min(need, hi)))
+
+
+def named_task_intervals() -> list[int]:
+    """The default grids (:func:`default_intervals`) of the named tasks, as named and,
+    where they take ``ramp``, ramped: 100 (circle, line), 115 (ODIN), 150 (square), 185
+    (ramped square; its mid-task re-plans take 100, :mod:`planner.methods._nlp_replan`).
+    The builds a planning service loads before its first request."""
+    from planner.tasks import list_tasks, load_task, task_parameters
+
+    tasks = [load_task(name) for name in list_tasks()]
+    tasks += [load_task(n, ramp=True) for n in list_tasks() if "ramp" in task_parameters(n)]
+    return sorted({default_intervals(task, task.time_grid()) for task in tasks})
 
 
 class UDMPNLP(PlanningMethod):
@@ -74,7 +108,7 @@ class UDMPNLP(PlanningMethod):
         from problems.trajectory.diagnosis import check_request_authority
 
         robot, task = ctx.robot, ctx.task
-        N = options.intervals or min(100, len(ctx.t) - 1)
+        N = options.intervals or default_intervals(task, ctx.t)
         rate_limits = self._rate_limits(options.rate_limits, robot.n_actuators)
         t = np.linspace(ctx.t[0], ctx.t[-1], N + 1)  # task time (a re-plan starts later)
         ee_ref = task.position(t)

@@ -168,7 +168,11 @@ class NLPMethodOptions(NLPSettings):
     Attributes
     ----------
     intervals
-        ``N`` (default ``min(100, ceil(duration / task.dt))``): the NLP grid, the plan's grid.
+        ``N``: the NLP grid, the plan's grid. Default: the intervals that resolve the
+        task (5 nodes per period of its acceleration bandwidth,
+        :mod:`planner.tasks.spectrum`), at least 100 and at most 200, never more than
+        ``ceil(duration / task.dt)`` (:func:`planner.methods.udmp_nlp.default_intervals`;
+        ``stats["grid"]`` says how the grid samples the task).
     initial_guess
         ``"ik"`` (default: the NLP's own kinematic guess), ``"udmp-closed-form"`` or
         ``"pseudoinverse"`` (that closed-form plan on the same grid, primal warm start).
