@@ -10,6 +10,7 @@ module         holds
 ``blends``     :func:`parabolic_blend_path` (the conventional method's path)
 ``fourier``    :class:`FourierSeries`, :func:`fourier_series`, :func:`harmonic_cutoff`
 ``split``      :func:`frequency_split` into vehicle and arm bands, :class:`LowPassBand`
+``spectrum``   a task's acceleration bandwidth; whether a plan's grid resolves it
 ``warp``       :class:`TimeWarp` (start and stop at rest), :class:`TimeWarped`
 ``curves``     the :class:`Curve` base, :class:`PiecewisePolynomial` (scipy PPoly)
 ``checks``     argument checks shared by the builders
