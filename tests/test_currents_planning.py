@@ -18,6 +18,8 @@ from service.processor import RequestProcessor
 
 FAULTS = [("T1", 6.0), ("T5", 6.0)]
 RAMPED = {"name": "square", "params": {"ramp": True}}
+#: The NLP grid of tests whose subject is not the grid (the default follows the task).
+N100 = {"intervals": 100}
 LINE = {"name": "line", "params": {"length": 1.0, "duration": 6.0}}  # 1 m north in 6 s
 CROSS = [0.0, 0.3, 0.0]  # 0.3 m/s towards east: across the vehicle (heading north)
 
@@ -96,9 +98,15 @@ def test_a_current_beyond_the_thrusters_is_refused_with_direction_and_numbers(pa
 def test_nlp_in_a_cross_current_keeps_the_reserve_and_never_rebuilds(paper_robot):
     """The ramped square with T1 + T5 failing at 6 s in 0.3 m/s across: within 90 % of
     every limit, failed thrusters exactly zero, dynamics in the current satisfied; a second
-    current is solved by the same build (the current is a parameter)."""
+    current is solved by the same build (the current is a parameter). On 100 intervals
+    (the subject is the current, not the grid: the default 185 takes twice as long)."""
     p = planner.plan(
-        paper_robot, RAMPED, method="udmp-nlp", faults=FAULTS, environment={"current": CROSS}
+        paper_robot,
+        RAMPED,
+        method="udmp-nlp",
+        faults=FAULTS,
+        environment={"current": CROSS},
+        options=N100,
     )
     assert p.stats["status"] == "ok" and p.stats["feasible"]
     limits = np.asarray(paper_robot.actuator_limits)
@@ -122,6 +130,7 @@ def test_nlp_in_a_cross_current_keeps_the_reserve_and_never_rebuilds(paper_robot
         method="udmp-nlp",
         faults=FAULTS,
         environment={"current": [0.2, -0.2, 0.0]},
+        options=N100,
     )
     assert other.stats["cache"] == "memory" and other.stats["status"] == "ok"
     assert np.all(other.F <= 0.9 * limits[:, 1] + 1e-6)
