@@ -28,7 +28,7 @@ from planner.methods.udmp_closed_form import UDMPClosedForm
 from planner.requests.environment import Environment
 from planner.requests.options import NLPMethodOptions
 from planner.tasks import Task
-from planner.tasks.spectrum import grid_resolution
+from planner.tasks.spectrum import acceleration_bandwidth, grid_resolution, intervals_to_resolve
 from problems.trajectory.options import NLPOptions
 
 __all__ = ["DEFAULT_INTERVALS", "UDMPNLP", "default_intervals", "named_task_intervals"]
@@ -45,10 +45,11 @@ _START_VELOCITY_JUMP = 0.05
 DEFAULT_INTERVALS = (100, 200)
 
 
-def default_intervals(task: Task, t: np.ndarray) -> int:
+def default_intervals(task: Task, t: np.ndarray, bandwidth: float | None = None) -> int:
     """The default NLP grid ``N`` for ``task`` over its grid ``t`` [s] (see
-    :data:`DEFAULT_INTERVALS`): 100 for the circle and the line, 185 for the ramped square
-    (its 2.96 Hz content), 150 for the paper's 10 s square, 115 for ODIN's 400 s task.
+    :data:`DEFAULT_INTERVALS`; ``bandwidth`` [Hz] over ``t``'s span when already known):
+    100 for the circle and the line, 185 for the ramped square (its 2.96 Hz content), 150
+    for the paper's 10 s square, 115 for ODIN's 400 s task.
 
     >>> from planner.tasks import load_task
     >>> square = load_task("square", ramp=True)
@@ -56,9 +57,10 @@ def default_intervals(task: Task, t: np.ndarray) -> int:
     185
     """
     t = np.asarray(t, dtype=float)
+    t0, t1 = float(t[0]), float(t[-1])
+    f = acceleration_bandwidth(task, t0, t1) if bandwidth is None else bandwidth
     lo, hi = DEFAULT_INTERVALS
-    need = grid_resolution(task, np.linspace(t[0], t[-1], lo + 1)).intervals_to_resolve
-    return min(len(t) - 1, max(lo, min(need, hi)))
+    return min(len(t) - 1, max(lo, min(intervals_to_resolve(f, t1 - t0), hi)))
 
 
 def named_task_intervals() -> list[int]:
@@ -108,7 +110,8 @@ class UDMPNLP(PlanningMethod):
         from problems.trajectory.diagnosis import check_request_authority
 
         robot, task = ctx.robot, ctx.task
-        N = options.intervals or default_intervals(task, ctx.t)
+        bandwidth = acceleration_bandwidth(task, float(ctx.t[0]), float(ctx.t[-1]))
+        N = options.intervals or default_intervals(task, ctx.t, bandwidth)
         rate_limits = self._rate_limits(options.rate_limits, robot.n_actuators)
         t = np.linspace(ctx.t[0], ctx.t[-1], N + 1)  # task time (a re-plan starts later)
         ee_ref = task.position(t)
@@ -182,7 +185,7 @@ class UDMPNLP(PlanningMethod):
             "intervals": N,
             "initial_guess": options.initial_guess,
             "cache": getattr(nlp, "cache_hit", ""),
-            "grid": grid_resolution(task, t).as_dict(),
+            "grid": grid_resolution(task, t, bandwidth).as_dict(),
         }
         if catch_up is not None:
             ee = np.asarray(ctx.dynamics.ee_position(np.asarray(res.q)))

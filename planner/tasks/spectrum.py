@@ -42,6 +42,7 @@ __all__ = [
     "acceleration_bandwidth",
     "describe_grid",
     "grid_resolution",
+    "intervals_to_resolve",
 ]
 
 #: Nodes per period of the task's acceleration bandwidth that resolve it (module doc).
@@ -118,15 +119,22 @@ class GridResolution:
         }
 
 
-def grid_resolution(task: Curve, t: np.ndarray) -> GridResolution:
-    """The :class:`GridResolution` of the uniform grid ``t`` [s] for ``task``."""
+def intervals_to_resolve(bandwidth: float, span: float) -> int:
+    """The fewest intervals over ``span`` [s] with :data:`NODES_PER_PERIOD` nodes per
+    period of ``bandwidth`` [Hz] (at least 1)."""
+    return max(1, math.ceil(NODES_PER_PERIOD * bandwidth * span - 1e-9))
+
+
+def grid_resolution(task: Curve, t: np.ndarray, bandwidth: float | None = None) -> GridResolution:
+    """The :class:`GridResolution` of the uniform grid ``t`` [s] for ``task``
+    (``bandwidth`` [Hz]: :func:`acceleration_bandwidth` over ``t``'s span, computed when
+    not given; the task's evaluation is the cost, 45 ms for the ramped square)."""
     t = np.asarray(t, dtype=float)
     t0, t1 = float(t[0]), float(t[-1])
     h = (t1 - t0) / (t.size - 1)
-    f = acceleration_bandwidth(task, t0, t1)
+    f = acceleration_bandwidth(task, t0, t1) if bandwidth is None else float(bandwidth)
     nodes = 1.0 / (f * h) if f > 0.0 else math.inf
-    need = max(1, math.ceil(NODES_PER_PERIOD * f * (t1 - t0) - 1e-9))
-    return GridResolution(h, f, nodes, need)
+    return GridResolution(h, f, nodes, intervals_to_resolve(f, t1 - t0))
 
 
 def describe_grid(grid: dict[str, Any]) -> str:
