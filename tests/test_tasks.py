@@ -567,6 +567,29 @@ def test_acceleration_bandwidth_is_where_the_energy_share_is_reached():
     assert abs(acceleration_bandwidth(curve, 0.0, P, share=0.999) - 4.0) <= 0.2
 
 
+def test_the_default_sampling_reaches_40_hz_and_agrees_with_8192_points():
+    """The default sample count is the power of two that reaches 40 Hz over the span (1024
+    for a 12.5 s task, at most 8192), and gives the same bandwidth as 8192 points for the
+    named tasks and their re-plan windows; content just inside the reach (a 35 Hz
+    harmonic as strong as a 1 Hz one) is seen."""
+    from planner.tasks import FourierSeries, load_task
+    from planner.tasks.spectrum import REACH_HZ, _samples, acceleration_bandwidth
+
+    assert _samples(12.5) == 1024 and _samples(25.0) == 2048 and _samples(400.0) == 8192
+    assert _samples(12.5) / (2 * 12.5) >= REACH_HZ
+    for task in (load_task("square", ramp=True), load_task("circle", ramp=True)):
+        T = task.duration
+        for t0 in (0.0, 4.0, 8.0):
+            ours = acceleration_bandwidth(task, t0, T)
+            assert ours == pytest.approx(acceleration_bandwidth(task, t0, T, samples=8192))
+    P = 10.0
+    b = np.zeros((350, 3))
+    b[9, 0] = 1.0 / (2 * math.pi) ** 2  # 1 Hz, acceleration amplitude 1
+    b[349, 1] = 1.0 / (2 * math.pi * 35.0) ** 2  # 35 Hz, the same amplitude
+    curve = FourierSeries(P, np.zeros(3), np.zeros((350, 3)), b)
+    assert acceleration_bandwidth(curve, 0.0, P) == pytest.approx(35.0, abs=0.3)
+
+
 def test_the_square_needs_five_nodes_per_period_of_its_3_hz_content():
     """The paper's square is a Fourier series to 3 Hz (30 harmonics of 10 s) whose
     acceleration is spread over all of them: the default N = 100 over the ramped 12.5 s

@@ -38,6 +38,7 @@ from planner.tasks.curves import Curve
 
 __all__ = [
     "NODES_PER_PERIOD",
+    "REACH_HZ",
     "GridResolution",
     "acceleration_bandwidth",
     "describe_grid",
@@ -47,11 +48,21 @@ __all__ = [
 
 #: Nodes per period of the task's acceleration bandwidth that resolve it (module doc).
 NODES_PER_PERIOD = 5.0
-_SAMPLES = 1 << 13
+#: Highest frequency the spectrum sees [Hz] (where the span allows, see ``samples``): ten
+#: times what the finest default grid resolves (200 intervals over 12.5 s: 3.2 Hz).
+REACH_HZ = 40.0
+_MIN_SAMPLES, _MAX_SAMPLES = 1 << 10, 1 << 13
+
+
+def _samples(span: float) -> int:
+    """Power of two reaching :data:`REACH_HZ` over ``span`` [s], within 1024 .. 8192 (the
+    ramped square: 1024 points, 4 ms, the same bandwidth as 8192 points, 45 ms)."""
+    need = max(2.0 * REACH_HZ * span, 1.0)
+    return int(min(max(1 << math.ceil(math.log2(need)), _MIN_SAMPLES), _MAX_SAMPLES))
 
 
 def acceleration_bandwidth(
-    task: Curve, t0: float, t1: float, share: float = 0.99, samples: int = _SAMPLES
+    task: Curve, t0: float, t1: float, share: float = 0.99, samples: int | None = None
 ) -> float:
     """The acceleration bandwidth ``f_a`` [Hz] of ``task`` over ``t0 .. t1`` [s] (module
     doc); 0 when the reference does not accelerate there.
@@ -66,11 +77,14 @@ def acceleration_bandwidth(
         Energy share in ``(0, 1)``.
     samples
         Sampling points of the span (the spectrum's resolution is ``1 / (t1 - t0)`` Hz
-        and its reach ``samples / (2 (t1 - t0))`` Hz).
+        and its reach ``samples / (2 (t1 - t0))`` Hz); default the power of two that
+        reaches :data:`REACH_HZ`, at least 1024 and at most 8192 (a 400 s task reaches
+        10 Hz).
     """
     span = float(t1) - float(t0)
     if not span > 0.0 or not 0.0 < share < 1.0:
         raise ValueError(f"need t1 > t0 and 0 < share < 1, got {t0}, {t1}, {share}")
+    samples = _samples(span) if samples is None else int(samples)
     t = np.linspace(float(t0), float(t1), samples, endpoint=False)
     a = np.asarray(task.evaluate(t, 2), dtype=float) * np.hanning(samples)[:, None]
     power = (np.abs(np.fft.rfft(a, axis=0)) ** 2).sum(axis=1)
