@@ -17,6 +17,7 @@ from planner.methods.registry import get_method
 from planner.plan_result import Plan
 from planner.requests import Environment, PlanRequest, StartState
 from planner.tasks import Task, load_task
+from planner.violations import require_clear_start
 
 __all__ = ["plan", "plan_request", "resolve_start_state"]
 
@@ -143,6 +144,7 @@ def plan(
             f"{len(t) - 1} interval(s); a plan needs >= 0.1 s and >= 2 intervals",
             field="task.duration",
         )
+    require_clear_start(robot, float(t[0]), q0, env)
     ctx = PlanningContext(robot, dyn, anchored, t, q0, w0, faults, deadline, env)
     result = chosen.plan(ctx, opts)
     deadline.check(f"by method {method!r}")

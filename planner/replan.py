@@ -40,6 +40,7 @@ from planner.methods.registry import get_method
 from planner.plan_result import Plan
 from planner.requests import Environment, PlanRequest
 from planner.tasks import Task, load_task
+from planner.violations import require_clear_start
 
 __all__ = ["MIN_REPLAN_SPAN", "TaskAnchor", "replan", "replan_request", "task_fingerprint"]
 
@@ -177,6 +178,7 @@ def replan(
     tuned = chosen.replan_options(opts, span=span, step=src.step, heading=heading, warm=warm)
     env = Environment.parse(src.environment if environment is None else environment, "environment")
     dyn = dynamics if dynamics is not None else shared_dynamics(src.robot)
+    require_clear_start(src.robot, t_now, q0, env)
     ctx = PlanningContext(
         src.robot,
         dyn,

@@ -15,11 +15,12 @@ from typing import Any
 import numpy as np
 
 from models.build_cache import BuildCache
+from models.errors import InfeasibleProblemError
 from models.geometry import CollisionModel, EnvironmentLayout
 from models.robot import Robot
 from planner.requests.environment import Environment
 
-__all__ = ["RATIO_TOL", "plan_violations", "usage_ratio"]
+__all__ = ["RATIO_TOL", "plan_violations", "require_clear_start", "usage_ratio"]
 
 #: A force counts as over its limit above ``(1 + RATIO_TOL)`` times it.
 RATIO_TOL = 1e-6
@@ -118,6 +119,34 @@ def clearance_report(
     model = checking_model(robot, layout, environment.seabed is not None)
     env = layout.encode(environment.as_dict(), environment.clearance)
     return model.report(t, q, env, between_blocks)
+
+
+def require_clear_start(robot: Robot, t0: float, q0: np.ndarray, environment: Environment) -> None:
+    """Refuse a start state at which two bodies already intersect (their distance, the
+    clearance not subtracted, below ``-CLEARANCE_TOL``): no method's plan can start
+    there. The field is ``start_state.q`` for the robot against itself (an arm through
+    its hull) and ``environment`` for the seabed or an obstacle.
+
+    Raises
+    ------
+    InfeasibleProblemError
+        Naming every intersecting pair, how deep [m] and the start time [s].
+    """
+    q = np.asarray(q0, dtype=float).reshape(1, -1)
+    report = clearance_report(robot, np.array([float(t0)]), q, environment)
+    hits = [r for r in report if r["min_clearance"] + environment.clearance < -CLEARANCE_TOL]
+    if not hits:
+        return
+    outside = ("seabed", "sphere", "capsule", "box")
+    field = "environment" if any(w in r["pair"] for r in hits for w in outside) else "start_state.q"
+    what = ", ".join(
+        f"{r['pair']} by {-(r['min_clearance'] + environment.clearance):.3g} m" for r in hits[:4]
+    )
+    raise InfeasibleProblemError(
+        f"{field}: bodies already overlap at the start state (t = {float(t0):.3g} s): {what}; "
+        "no plan can start there (check the seabed and obstacles against the start pose)",
+        field=field,
+    )
 
 
 def plan_violations(

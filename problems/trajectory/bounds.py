@@ -8,7 +8,10 @@
   fixed at ``ee_ref[k]``, optionally the first thrust fixed at ``F_prev`` and the end at
   rest;
 * rows: the end-effector offset inside the polytope inscribed in the ball of radius
-  ``ee_tolerance[k]`` (free at node 0, where ``q0`` fixes it), the clearances ``>= 0``,
+  ``ee_tolerance[k]`` (free at node 0, where ``q0`` fixes it), the clearances ``>= 0``
+  (a start inside a clearance, ``c_0 < 0``, eases that row to ``>= min(0, c_0 +
+  d(t_k - t_0))``, ``d`` the distance covered from rest at ``ESCAPE_ACCELERATION`` up to
+  ``ESCAPE_SPEED``: the plan moves out instead of being infeasible),
   the thrust-rate window ``+- rate h`` (inactive at fault transitions), every other row
   an equality;
 * parameters: ``h``, the objective coefficients of :class:`NLPWeights` (normalised as
@@ -30,7 +33,20 @@ from problems.trajectory.transcription import EE_RHO, scales
 if TYPE_CHECKING:
     from problems.trajectory.built import BuiltNLP
 
-__all__ = ["Bounds", "make_bounds"]
+__all__ = ["ESCAPE_ACCELERATION", "ESCAPE_SPEED", "Bounds", "escape_distance", "make_bounds"]
+
+#: How fast a plan that starts inside a clearance must regain it (module doc): from rest
+#: at 0.05 m/s^2 up to 0.1 m/s, so a start 2 cm inside has it back after 0.9 s.
+ESCAPE_ACCELERATION = 0.05
+ESCAPE_SPEED = 0.1
+
+
+def escape_distance(tau: np.ndarray) -> np.ndarray:
+    """Distance [m] covered ``tau`` [s] after rest at :data:`ESCAPE_ACCELERATION`, capped
+    at :data:`ESCAPE_SPEED`."""
+    a, v = ESCAPE_ACCELERATION, ESCAPE_SPEED
+    tau = np.asarray(tau, dtype=float)
+    return np.where(tau < v / a, 0.5 * a * tau**2, v * tau - 0.5 * v * v / a)
 
 
 @dataclass(frozen=True)
@@ -128,6 +144,12 @@ def _row_bounds(
     if lay.n_clear:
         C = lay.node_rows("clear")
         lbg[C], ubg[C] = 0.0, np.inf
+        if core.collision is not None:  # the start fixes node 0's rows: ease those it breaks
+            c0 = core.collision.clearance(req.q0, req.env, fine=False)
+            inside = c0 < 0.0
+            if inside.any():
+                ramp = c0[inside][None, :] + escape_distance(req.t - req.t[0])[:, None]
+                lbg[C[:, inside]] = np.minimum(ramp, 0.0)
     if lay.rate_rows:
         R = lay.interval_rows("rate")
         bound = np.broadcast_to(req.rates * req.h / F_scale, R.shape).copy()
