@@ -423,9 +423,12 @@ class CollisionModel:
         q: np.ndarray,
         env: np.ndarray,
         between_blocks: Callable[[], None] | None = None,
+        below: float | None = None,
     ) -> list[dict[str, Any]]:
         """Per checked pair (fine samples): ``{"pair", "min_clearance" [m], "time" [s]}``
-        of its smallest clearance over the trajectory, worst first.
+        of its smallest clearance over the trajectory, worst first; with ``below`` [m],
+        a pair whose clearance drops below it also has ``"below_from"`` and
+        ``"below_until"`` [s], the first and last sample times where it does.
 
         The samples are evaluated in blocks of :data:`REPORT_BLOCK`; ``between_blocks()``
         is called before each (a deadline check: it may raise)."""
@@ -437,10 +440,15 @@ class CollisionModel:
             parts.append(self.clearance(q[start : start + REPORT_BLOCK], env, fine=True))
         d = np.vstack(parts) if parts else np.zeros((0, len(self.fine_names)))  # (K, rows)
         out: dict[str, dict[str, Any]] = {}
+        lowest: dict[str, np.ndarray] = {}  # per pair, its smallest entry at every sample
         for j, name in enumerate(self.fine_names):
-            k = int(np.argmin(d[:, j]))
-            value = float(d[k, j])
-            if name not in out or value < out[name]["min_clearance"]:
-                out[name] = {"pair": name, "min_clearance": value, "time": float(t[k])}
+            lowest[name] = np.minimum(lowest[name], d[:, j]) if name in lowest else d[:, j]
+        for name, values in lowest.items():
+            k = int(np.argmin(values))
+            out[name] = {"pair": name, "min_clearance": float(values[k]), "time": float(t[k])}
+            if below is not None and values[k] < below:
+                hit = np.flatnonzero(values < below)
+                out[name]["below_from"] = float(t[hit[0]])
+                out[name]["below_until"] = float(t[hit[-1]])
         rows = [r for r in out.values() if r["min_clearance"] < _INACTIVE / 2]
         return sorted(rows, key=lambda r: r["min_clearance"])

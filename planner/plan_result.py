@@ -207,10 +207,13 @@ def describe_violation(v: dict[str, Any]) -> str:
     if kind == "joint_limit":
         return f"{v['joint']} {v['excess']:.3g} rad past its limit at t = {v['time']:.2f} s"
     if kind == "collision":
-        return (
+        line = (
             f"collision {v['pair']}: {-v['clearance']:.3g} m inside the {v['required']:.3g} m "
             f"clearance at t = {v['time']:.2f} s"
         )
+        if "from" in v and v["until"] > v["from"]:
+            line += f" (inside from {v['from']:.2f} to {v['until']:.2f} s)"
+        return line
     return str(v)
 
 

@@ -110,15 +110,17 @@ def clearance_report(
     q: np.ndarray,
     environment: Environment,
     between_blocks: Callable[[], None] | None = None,
+    below: float | None = None,
 ) -> list[dict[str, Any]]:
     """Per checked pair, its smallest clearance [m] over the trajectory and when, worst
     first (:meth:`models.geometry.CollisionModel.report`; ``between_blocks`` is called
-    between blocks of samples, e.g. a deadline check)."""
+    between blocks of samples, e.g. a deadline check; ``below`` adds when a pair is
+    below that clearance)."""
     counts = environment.counts()
     layout = EnvironmentLayout(counts["sphere"], counts["capsule"], counts["box"])
     model = checking_model(robot, layout, environment.seabed is not None)
     env = layout.encode(environment.as_dict(), environment.clearance)
-    return model.report(t, q, env, between_blocks)
+    return model.report(t, q, env, between_blocks, below)
 
 
 def require_clear_start(robot: Robot, t0: float, q0: np.ndarray, environment: Environment) -> None:
@@ -173,14 +175,16 @@ def plan_violations(
     violations
         ``{"kind": "thrust", "actuator", "peak_ratio", "time", "time_over"}``,
         ``{"kind": "joint_limit", "joint", "excess" [rad], "time"}``,
-        ``{"kind": "collision", "pair", "clearance" [m, < 0], "required" [m], "time"}``.
+        ``{"kind": "collision", "pair", "clearance" [m, < 0], "required" [m], "time",
+        "from", "until"}`` (the worst instant, and the first and last grid times inside
+        the clearance [s]).
     metrics
         ``min_clearance`` [m] (over every pair, with the clearance subtracted; ``None``
         when nothing is checked), ``closest_pair``, ``yaw_range`` [rad] (largest minus
         smallest yaw).
     """
     found = _thrust(robot, t, F) + _joints(robot, t, q)
-    report = clearance_report(robot, t, q, environment, between_blocks)
+    report = clearance_report(robot, t, q, environment, between_blocks, -CLEARANCE_TOL)
     for row in report:
         if row["min_clearance"] < -CLEARANCE_TOL:
             found.append(
@@ -190,6 +194,8 @@ def plan_violations(
                     "clearance": row["min_clearance"],
                     "required": environment.clearance,
                     "time": row["time"],
+                    "from": row["below_from"],
+                    "until": row["below_until"],
                 }
             )
     metrics = {

@@ -12,6 +12,7 @@ import pytest
 
 import planner
 from models.errors import InfeasibleProblemError
+from planner.plan_result import describe_violation
 from planner.requests.environment import Environment
 from planner.violations import CLEARANCE_TOL, clearance_report
 from problems.trajectory.bounds import ESCAPE_ACCELERATION, ESCAPE_SPEED, escape_distance
@@ -95,6 +96,9 @@ def test_the_nlp_moves_out_of_a_clearance_it_starts_inside(paper_robot, paper_dy
     (hit,) = p.stats["violations"]
     assert hit["kind"] == "collision" and hit["time"] == 0.0
     assert hit["clearance"] == pytest.approx(c0, abs=1e-6)
+    regained = float(np.sqrt(2.0 * -c0 / ESCAPE_ACCELERATION))
+    assert hit["from"] == 0.0 and 0.0 < hit["until"] <= regained  # only while escaping
+    assert "(inside from 0.00 to" in describe_violation(hit)
     env = Environment.parse(NEAR, "environment")
     c = np.array(
         [
@@ -104,6 +108,5 @@ def test_the_nlp_moves_out_of_a_clearance_it_starts_inside(paper_robot, paper_dy
     )
     # the NLP's rows are conservative (sampled with a margin): the fine check is above them
     assert np.all(c >= np.minimum(c0 + escape_distance(p.t - p.t[0]), 0.0) - CLEARANCE_TOL)
-    regained = float(np.sqrt(2.0 * -c0 / ESCAPE_ACCELERATION))
     assert np.all(c[p.t >= regained + 1e-9] >= -CLEARANCE_TOL)
     assert np.max(np.linalg.norm(p.ee - p.ee_ref, axis=1)) <= 1.5e-3  # still on the task
