@@ -110,3 +110,27 @@ def test_the_nlp_moves_out_of_a_clearance_it_starts_inside(paper_robot, paper_dy
     assert np.all(c >= np.minimum(c0 + escape_distance(p.t - p.t[0]), 0.0) - CLEARANCE_TOL)
     assert np.all(c[p.t >= regained + 1e-9] >= -CLEARANCE_TOL)
     assert np.max(np.linalg.norm(p.ee - p.ee_ref, axis=1)) <= 1.5e-3  # still on the task
+
+
+def test_a_replan_from_a_state_that_drifted_inside_a_clearance_moves_out(paper_robot, paper_dyn):
+    """The pilot's case: mid-task the measured vehicle is 2 cm short of an obstacle's 5 cm
+    clearance (it drifted); the re-plan from that state regains the clearance instead of
+    being refused, and stays on the task."""
+    plan = planner.plan(
+        paper_robot, LINE, "udmp-nlp", dynamics=paper_dyn, options={"intervals": 50}
+    )
+    k = len(plan.t) // 2
+    t_now = float(plan.t[k])
+    state = {"q": plan.q[k].tolist(), "w": plan.w[k].tolist()}
+    # a sphere ahead of the bow at the measured pose: the bow 3 cm from its surface
+    R_yaw = plan.q[k, 5]
+    bow = plan.q[k, :3] + 1.33 * np.array([np.cos(R_yaw), np.sin(R_yaw), 0.0])
+    env = {"obstacles": [{"sphere": {"center": bow.tolist(), "radius": 0.3}}], "clearance": 0.05}
+    c0 = _start_clearance(paper_robot, plan.q[k], env)["min_clearance"]
+    assert -0.03 < c0 < -0.01, c0
+    new = planner.replan(plan, t_now, state, environment=env, dynamics=paper_dyn)
+    assert new.stats["solver_status"] == "Solve_Succeeded"
+    (hit,) = new.stats["violations"]
+    assert hit["from"] == pytest.approx(t_now) and hit["clearance"] == pytest.approx(c0, abs=1e-6)
+    assert hit["until"] - t_now <= float(np.sqrt(2.0 * -c0 / ESCAPE_ACCELERATION))
+    assert np.max(np.linalg.norm(new.ee - new.ee_ref, axis=1)[1:]) <= 1.5e-3
