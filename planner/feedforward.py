@@ -21,6 +21,7 @@ rank cut-off.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
@@ -92,11 +93,14 @@ def feedforward_forces(
     faults=(),
     saturation: bool = True,
     current: np.ndarray | None = None,
+    between_blocks: Callable[[], None] | None = None,
 ) -> Feedforward:
     """Actuator forces on the intervals ``[t_k, t_k+1)`` (N, p) from the node states.
 
     ``robot`` may differ from ``dyn.robot`` in its actuator limits only; ``current`` (3,)
-    NED [m/s] is the ocean current (None: still water).
+    NED [m/s] is the ocean current (None: still water); ``between_blocks()`` is called
+    before every block of :data:`FEEDFORWARD_BLOCK` steps (a deadline check: it may
+    raise).
     """
     N = len(t) - 1
     nd, na = robot.n_dof, robot.n_actuators
@@ -124,6 +128,7 @@ def feedforward_forces(
     P = np.r_[limits[:, 0], limits[:, 1], float(saturation)]
     if in_current:
         P = np.r_[P, np.asarray(current, dtype=float)]
-    _, Y = scan_blocks(fn, np.r_[np.ones(na), np.zeros(na)], U, P)
+    before = None if between_blocks is None else (lambda _row: between_blocks())
+    _, Y = scan_blocks(fn, np.r_[np.ones(na), np.zeros(na)], U, P, before_block=before)
     F, unmet, tau = Y[:N, :na].copy(), Y[:N, na : na + nd].copy(), Y[:N, na + nd :].copy()
     return Feedforward(F=F, tau=tau, masks=masks, unmet=unmet, unmet_max=float(np.abs(unmet).max()))

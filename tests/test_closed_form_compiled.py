@@ -91,3 +91,27 @@ def test_the_deadline_is_checked_inside_the_resolution(paper_robot, paper_dyn):
         planner.plan(
             paper_robot, TASK, method="pseudoinverse", dynamics=paper_dyn, time_budget=1e-9
         )
+
+
+def test_the_deadline_is_checked_before_every_feedforward_block(paper_robot, paper_dyn):
+    """``between_blocks`` runs before each block of FEEDFORWARD_BLOCK steps, so a deadline
+    stops the feedforward within one block; the forces do not depend on it."""
+    from planner.feedforward import FEEDFORWARD_BLOCK, feedforward_forces
+
+    plan = planner.plan(paper_robot, TASK, method="pseudoinverse", dynamics=paper_dyn)
+    args = (paper_robot, paper_dyn, plan.t, plan.q, plan.w, plan.w_dot)
+    calls = []
+    ff = feedforward_forces(*args, between_blocks=lambda: calls.append(1))
+    N = len(plan.t) - 1
+    assert len(calls) == -(-N // FEEDFORWARD_BLOCK) >= 2
+    np.testing.assert_array_equal(ff.F, feedforward_forces(*args).F)
+
+    def stop() -> None:
+        if len(calls) >= 1:
+            raise PlanningTimeout("stop")
+        calls.append(1)
+
+    calls.clear()
+    with pytest.raises(PlanningTimeout):
+        feedforward_forces(*args, between_blocks=stop)
+    assert len(calls) == 1  # stopped before the second block

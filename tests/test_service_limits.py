@@ -41,6 +41,9 @@ def test_a_grid_too_large_for_its_budget_is_refused_at_once_and_the_next_is_serv
     with running_server(workers=1, prefix="cost/planner") as (_, endpoint):
         with PlannerClient(endpoint, prefix="cost/planner", timeout=30.0) as c:
             session = c._session
+            # the closed forms' compiled functions are loaded (or compiled, on a fresh
+            # cache: 1.5 s each, which no deadline can interrupt) before the timing
+            c.plan(ROBOT, TASK, "pseudoinverse", allowed_planning_time=30.0)
             t0 = time.monotonic()
             hopeless = session.get("cost/planner/plan", payload=HOPELESS_REQUEST, timeout=30.0)
             (refused,) = list(hopeless)

@@ -337,6 +337,7 @@ def closed_form_result(
         ctx.faults,
         saturation=opts.saturation_weights,
         current=current,
+        between_blocks=lambda: ctx.deadline.check("computing the feedforward forces"),
     )
     return MethodResult(
         t=traj.t,
