@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import re
+import threading
 import time
 import warnings
 
@@ -50,9 +51,18 @@ def test_a_grid_too_large_for_its_budget_is_refused_at_once_and_the_next_is_serv
             refused_in = time.monotonic() - t0
             t0 = time.monotonic()
             heavy = session.get("cost/planner/plan", payload=ISSUE_REQUEST, timeout=30.0)
+            arrived: dict = {}  # the heavy reply and when it came (not the plan after it)
+
+            def wait_for_heavy() -> None:
+                arrived["replies"] = list(heavy)
+                arrived["at"] = time.monotonic()
+
+            waiter = threading.Thread(target=wait_for_heavy, daemon=True)
+            waiter.start()
             plan = c.plan(ROBOT, TASK, "pseudoinverse", allowed_planning_time=30.0)
-            (reply,) = list(heavy)
-            elapsed = time.monotonic() - t0
+            waiter.join(30.0)
+            (reply,) = arrived["replies"]
+            elapsed = arrived["at"] - t0
     err = json.loads(refused.err.payload.to_bytes())
     assert err["code"] == "timed_out" and err["field"] == "allowed_planning_time"
     assert err["message"].startswith("refused") and "1e+05 intervals" in err["message"]
