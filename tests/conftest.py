@@ -16,6 +16,12 @@ os.environ.setdefault(
     os.path.join(os.environ.get("PYTEST_TMPDIR", "/tmp"), f"uvms-planner-test-cache-{os.getuid()}"),
 )
 
+# With the suite on several workers (pytest-xdist), a worker compiling an NLP build runs
+# one compiler process, not one per CPU: the service tests that time replies against their
+# budget share the machine with it.
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ.setdefault("UVMS_PLANNER_COMPILE_JOBS", "1")
+
 TOL = {
     "pinocchio": 1e-8,  # rigid-body part vs Pinocchio (absolute, N / N m)
     "symmetry": 1e-10,  # M - M^T

@@ -115,3 +115,18 @@ def test_the_deadline_is_checked_before_every_feedforward_block(paper_robot, pap
     with pytest.raises(PlanningTimeout):
         feedforward_forces(*args, between_blocks=stop)
     assert len(calls) == 1  # stopped before the second block
+
+
+def test_compile_jobs_come_from_the_environment_or_the_cpu_count(monkeypatch):
+    from models.errors import InvalidRequestError
+    from problems.trajectory.compile import COMPILE_JOBS_ENV, compile_jobs
+
+    monkeypatch.setenv(COMPILE_JOBS_ENV, "3")
+    assert compile_jobs() == 3
+    monkeypatch.delenv(COMPILE_JOBS_ENV)
+    assert compile_jobs() >= 1
+    for bad in ("0", "-2", "two"):
+        monkeypatch.setenv(COMPILE_JOBS_ENV, bad)
+        with pytest.raises(InvalidRequestError) as e:
+            compile_jobs()
+        assert e.value.field == COMPILE_JOBS_ENV

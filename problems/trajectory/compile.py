@@ -20,9 +20,15 @@ from pathlib import Path
 
 import casadi as ca
 
-from models.errors import SolverError
+from models.errors import InvalidRequestError, SolverError
 
-__all__ = ["compiler_available", "load_functions", "store_functions"]
+__all__ = [
+    "COMPILE_JOBS_ENV",
+    "compile_jobs",
+    "compiler_available",
+    "load_functions",
+    "store_functions",
+]
 
 
 def compiler_available(compiler: str) -> bool:
@@ -36,6 +42,30 @@ def _generate(fn: ca.Function, directory: Path) -> Path:
     cg.add(fn)
     cg.generate(str(directory) + os.sep)
     return directory / f"{name}.c"
+
+
+#: Environment variable: how many compiler processes run at once (default: one per CPU).
+COMPILE_JOBS_ENV = "UVMS_PLANNER_COMPILE_JOBS"
+
+
+def compile_jobs() -> int:
+    """Compiler processes to run at once: ``$UVMS_PLANNER_COMPILE_JOBS`` when it is a
+    positive integer (e.g. 1 on a machine shared with latency-sensitive work), else one
+    per CPU.
+
+    Raises
+    ------
+    InvalidRequestError
+        The variable is set but is not a positive integer.
+    """
+    raw = os.environ.get(COMPILE_JOBS_ENV, "").strip()
+    if not raw:
+        return max(1, os.cpu_count() or 1)
+    if not raw.isdigit() or int(raw) < 1:
+        raise InvalidRequestError(
+            f"{COMPILE_JOBS_ENV} = {raw!r}: must be a positive integer", field=COMPILE_JOBS_ENV
+        )
+    return int(raw)
 
 
 def store_functions(
@@ -65,7 +95,7 @@ def store_functions(
             fn.save(str(path))
             files[fn.name()] = path.name
         return files
-    jobs = jobs or max(1, os.cpu_count() or 1)
+    jobs = jobs or compile_jobs()
     # Largest first: the Hessians dominate the compile time and should start early.
     order = sorted(functions, key=lambda f: -f.n_instructions())
     sources = [(fn.name(), _generate(fn, directory)) for fn in order]
