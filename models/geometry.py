@@ -39,6 +39,7 @@ Samples along a segment check the clearance at those points; between two samples
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -67,6 +68,7 @@ __all__ = [
     "EnvironmentLayout",
     "HullShape",
     "hull_shape",
+    "is_environment_pair",
 ]
 
 #: Value of an inactive row [m] (large, but of the order of the workspace).
@@ -82,6 +84,17 @@ DEFAULT_CLEARANCE = 0.05
 REPORT_BLOCK = 2048
 #: Default obstacle slots (spheres, capsules, boxes) of an environment vector.
 DEFAULT_SLOTS = {"spheres": 4, "capsules": 2, "boxes": 2}
+
+
+#: The second body of a pair's label when it is the seabed or an obstacle (the labels
+#: :meth:`CollisionModel._rows` writes: ``"<body> / seabed"``, ``"<body> / sphere <k>"``).
+_ENVIRONMENT_BODY = re.compile(r"(seabed|(sphere|capsule|box) \d+)")
+
+
+def is_environment_pair(pair: str) -> bool:
+    """Whether the pair label ``pair`` (:attr:`CollisionModel.names`) is a body against the
+    seabed or an obstacle, not the robot against itself."""
+    return _ENVIRONMENT_BODY.fullmatch(pair.rsplit(" / ", 1)[-1]) is not None
 
 
 def hull_shape(robot: Robot) -> HullShape:

@@ -16,7 +16,7 @@ import numpy as np
 
 from models.build_cache import BuildCache
 from models.errors import InfeasibleProblemError
-from models.geometry import CollisionModel, EnvironmentLayout
+from models.geometry import CollisionModel, EnvironmentLayout, is_environment_pair
 from models.robot import Robot
 from planner.requests.environment import Environment
 
@@ -139,8 +139,7 @@ def require_clear_start(robot: Robot, t0: float, q0: np.ndarray, environment: En
     hits = [r for r in report if r["min_clearance"] + environment.clearance < -CLEARANCE_TOL]
     if not hits:
         return
-    outside = ("seabed", "sphere", "capsule", "box")
-    field = "environment" if any(w in r["pair"] for r in hits for w in outside) else "start_state.q"
+    field = "environment" if any(is_environment_pair(r["pair"]) for r in hits) else "start_state.q"
     what = ", ".join(
         f"{r['pair']} by {-(r['min_clearance'] + environment.clearance):.3g} m" for r in hits[:4]
     )

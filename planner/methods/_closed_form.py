@@ -216,8 +216,7 @@ def resolve_closed_form(
 
     P = step_parameters(q0, weights_inv, winv_all, opts, current if config.current else None)
     X, Y = scan_blocks(fns["block"], x0, U, P, check_deadline, check_finite)
-    if deadline is not None:  # before the rates of every node (0.2 s for 4e5 steps)
-        deadline.check(f"in the closed-form resolution at t = {tf[-1]:.3f} s")
+    check_deadline(n - 1)  # once more before the rates of every node (0.2 s for 4e5 steps)
     qs = np.vstack([q0, X[: n - 1, :nd]])  # q at the start of every step
     idx = np.arange(0, n, opts.substeps)
     q_g, qd_g, qdd_g, ee = qs[idx], Y[idx, :nd], Y[idx, nd : 2 * nd], Y[idx, 2 * nd :]
