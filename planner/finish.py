@@ -15,7 +15,7 @@ import numpy as np
 from models.errors import SolverError
 from planner.methods.base import MethodResult
 from planner.methods.context import PlanningContext
-from planner.metrics import plan_metrics
+from planner.metrics import hermite_midpoints, plan_metrics
 from planner.plan_result import Plan
 from planner.violations import plan_violations
 
@@ -105,11 +105,25 @@ def _metrics(
         ee_raw=ee_raw,
         joint_limits=robot.joint_limits if robot.n_joints else None,
     )
+    if len(t) > 1:
+        metrics["ee_error_between_max"] = _between_node_error(ctx, result)
     if result.reference is not None:
         metrics["reference_error_max"] = float(
             np.linalg.norm(ee - result.reference.position(t), axis=1).max()
         )
     return metrics
+
+
+def _between_node_error(ctx: PlanningContext, result: MethodResult) -> float:
+    """Largest end-effector error [m] against the task at the interval midpoints of the
+    plan's cubic Hermite interpolant (:func:`planner.metrics.hermite_midpoints`, rates
+    ``q' = B(q) w``). ``ee_error_max`` holds at the nodes only; on a grid as coarse as
+    the NLP's the path between them can stray further (and further still if ``q`` is
+    interpolated linearly: the chord of a curved path)."""
+    t = result.t
+    q_mid = hermite_midpoints(t, result.q, np.asarray(ctx.dynamics.qdot(result.q, result.w)))
+    ee_mid = np.asarray(ctx.dynamics.ee_position(q_mid)).reshape(-1, 3)
+    return float(np.linalg.norm(ee_mid - ctx.task.position(0.5 * (t[:-1] + t[1:])), axis=1).max())
 
 
 def _numbers(tree: Any, path: str = "") -> list[tuple[str, float]]:

@@ -4,11 +4,25 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plan_metrics"]
+__all__ = ["hermite_midpoints", "plan_metrics"]
 
 
 def _trapz(y: np.ndarray, t: np.ndarray) -> float:
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
+def hermite_midpoints(t: np.ndarray, x: np.ndarray, x_dot: np.ndarray) -> np.ndarray:
+    """Values at the interval midpoints (N, n) of the cubic Hermite interpolant of the node
+    values ``x`` (N+1, n) with derivatives ``x_dot`` (N+1, n) at the times ``t`` (N+1,):
+
+    .. math::
+        x_{k+1/2} = \\tfrac12 (x_k + x_{k+1}) + \\tfrac{h_k}8 (\\dot x_k - \\dot x_{k+1}),
+        \\qquad h_k = t_{k+1} - t_k
+
+    (exact for cubic polynomials).
+    """
+    h = np.diff(t)[:, None]
+    return 0.5 * (x[:-1] + x[1:]) + h / 8.0 * (x_dot[:-1] - x_dot[1:])
 
 
 def plan_metrics(

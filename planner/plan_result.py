@@ -177,6 +177,7 @@ class Plan:
         for key, label, unit in (
             ("ee_error_max", "task error max", "m"),
             ("ee_error_rms", "task error RMS", "m"),
+            ("ee_error_between_max", "task error between nodes", "m"),
             ("thrust_peak_ratio_max", "peak |F| / limit (worst)", ""),
             ("yaw_range", "yaw range", "rad"),
             ("time_over_limits", "time over limits (any)", "s"),
