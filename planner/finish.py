@@ -83,6 +83,13 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
     )
 
 
+#: Largest grid [intervals] whose between-node error is computed: 0.1 s at 20,000 (6 us
+#: per node for the rates and the kinematics); a grid finer than that (a closed form at a
+#: task ``dt`` of 0.5 ms over 10 s) moves so little between nodes that its nodes are its
+#: path, and the metric would cost seconds the service's budget does not check.
+BETWEEN_NODES_MAX_INTERVALS = 20_000
+
+
 def _metrics(
     ctx: PlanningContext,
     result: MethodResult,
@@ -105,7 +112,7 @@ def _metrics(
         ee_raw=ee_raw,
         joint_limits=robot.joint_limits if robot.n_joints else None,
     )
-    if len(t) > 1:
+    if 1 < len(t) <= BETWEEN_NODES_MAX_INTERVALS + 1:
         metrics["ee_error_between_max"] = _between_node_error(ctx, result)
     if result.reference is not None:
         metrics["reference_error_max"] = float(
