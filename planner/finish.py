@@ -17,7 +17,7 @@ from planner.methods.base import MethodResult
 from planner.methods.context import PlanningContext
 from planner.metrics import hermite_midpoints, plan_metrics
 from planner.plan_result import Plan
-from planner.violations import plan_violations
+from planner.violations import plan_violations, task_violations
 
 __all__ = ["finish"]
 
@@ -51,6 +51,8 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
         lambda: ctx.deadline.check("checking the plan for collisions"),
     )
     metrics.update(safety)
+    error = np.linalg.norm(ee - ee_ref, axis=1)
+    violations += task_violations(t, error, result.task_tolerance, result.task_window)
     stats = dict(result.stats)
     if "status" in stats and stats["status"] != "ok":
         stats["solver_status"] = stats["status"]  # e.g. IPOPT's return status

@@ -205,6 +205,20 @@ def describe_violation(v: dict[str, Any]) -> str:
             f"{v['actuator']} needs {v['peak_ratio']:.3g} x its limit at t = {v['time']:.2f} s "
             f"({v['time_over']:.2f} s over)"
         )
+    if kind == "task":
+        if v.get("at_end"):  # the window covers the plan: only its end is judged
+            return (
+                f"task: the plan ends {v['error']:.3g} m from the task at t = {v['time']:.2f} s "
+                f"(tolerance {v['tolerance']:.3g} m; catching up from the start takes "
+                f"{v['window']:.3g} s, longer than the plan)"
+            )
+        line = (
+            f"task: the end-effector is {v['error']:.3g} m from the task at t = {v['time']:.2f} s "
+            f"(tolerance {v['tolerance']:.3g} m; off it for {v['time_over']:.2f} s"
+        )
+        if v["window"] > 0.0:
+            line += f", judged from t = {v['checked_from']:.2f} s"
+        return line + ")"
     if kind == "joint_limit":
         return f"{v['joint']} {v['excess']:.3g} rad past its limit at t = {v['time']:.2f} s"
     if kind == "collision":

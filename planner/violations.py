@@ -20,7 +20,14 @@ from models.geometry import CollisionModel, EnvironmentLayout, is_environment_pa
 from models.robot import Robot
 from planner.requests.environment import Environment
 
-__all__ = ["RATIO_TOL", "plan_violations", "require_clear_start", "usage_ratio"]
+__all__ = [
+    "RATIO_TOL",
+    "TASK_TOL",
+    "plan_violations",
+    "require_clear_start",
+    "task_violations",
+    "usage_ratio",
+]
 
 #: A force counts as over its limit above ``(1 + RATIO_TOL)`` times it.
 RATIO_TOL = 1e-6
@@ -29,6 +36,9 @@ JOINT_TOL = 1e-9
 #: A clearance counts as violated below ``-CLEARANCE_TOL`` [m] (the NLP's solution sits on
 #: its constraint to IPOPT's tolerance).
 CLEARANCE_TOL = 1e-4
+#: An end-effector counts as off its task beyond its tolerance plus this [m] (the NLP's
+#: solution sits on its band to IPOPT's tolerance).
+TASK_TOL = 1e-5
 #: Points per link axis of the collision check.
 CHECK_SAMPLES = 21
 #: Checking models kept in memory (one per robot geometry and obstacle layout).
@@ -148,6 +158,57 @@ def require_clear_start(robot: Robot, t0: float, q0: np.ndarray, environment: En
         "no plan can start there (check the seabed and obstacles against the start pose)",
         field=field,
     )
+
+
+def task_violations(
+    t: np.ndarray, error: np.ndarray, tolerance: float | None, window: float = 0.0
+) -> list[dict[str, Any]]:
+    """The ``"task"`` violation of a plan whose end-effector is off its task.
+
+    Parameters
+    ----------
+    t, error
+        The plan's grid (N+1,) [s] and end-effector distance from the task there [m].
+    tolerance
+        How closely [m] the method claims to follow the task (None: no check).
+    window
+        Time [s] from ``t[0]`` before which the error is not judged (a start off the
+        task); when it covers the whole plan, the last node is judged: a plan that ends
+        off the task has not done it.
+
+    Returns
+    -------
+    list
+        ``[]`` or one ``{"kind": "task", "error" [m], "tolerance" [m], "time" [s],
+        "time_over" [s], "checked_from" [s], "window" [s], "at_end"}``: the worst error on
+        the judged nodes, its time, for how long the plan is off the task there, the
+        first judged node's time, the window, and whether the window covers the plan
+        (then only the last node is judged).
+    """
+    if tolerance is None or len(t) == 0:
+        return []
+    t0 = float(t[0])
+    judged = t - t0 >= window - 1e-12
+    at_end = not judged.any()
+    if at_end:
+        judged[-1] = True
+    off = judged & (error > tolerance + TASK_TOL)
+    if not off.any():
+        return []
+    k = int(np.argmax(np.where(judged, error, -np.inf)))
+    dt = np.diff(t, append=t[-1])
+    return [
+        {
+            "kind": "task",
+            "error": float(error[k]),
+            "tolerance": float(tolerance),
+            "time": float(t[k]),
+            "time_over": float(np.sum(dt[off])),
+            "checked_from": float(t[np.argmax(judged)]),
+            "window": float(window),
+            "at_end": at_end,
+        }
+    ]
 
 
 def plan_violations(

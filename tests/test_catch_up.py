@@ -11,8 +11,8 @@ import pytest
 
 import planner
 from models.errors import InfeasibleProblemError
+from planner.methods.catch_up import catch_up_time
 from planner.methods.context import Deadline, PlanningContext
-from planner.methods.udmp_nlp import catch_up_time
 from planner.requests.environment import Environment
 
 

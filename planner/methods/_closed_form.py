@@ -53,6 +53,7 @@ from planner.compiled import padded_length, scan_blocks
 from planner.feedforward import feedforward_forces
 from planner.methods._closed_form_step import StepConfig, resolution_functions, step_parameters
 from planner.methods.base import CostEstimate, MethodResult, PlanningMethod
+from planner.methods.catch_up import task_window
 from planner.methods.context import Deadline, PlanningContext
 from planner.requests.options import ClosedFormOptions, UDMPClosedFormOptions
 from problems.trajectory import interval_masks
@@ -355,4 +356,6 @@ def closed_form_result(
             **stats,
         },
         reference=reference if reference is not ctx.task else None,
+        task_tolerance=opts.task_tolerance,
+        task_window=task_window(ctx, traj.t, ctx.task.position(traj.t[:1]), opts.task_tolerance),
     )

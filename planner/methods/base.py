@@ -64,6 +64,13 @@ class MethodResult:
     reference : Task or None
         The reference the method tracked when it is not the task itself (the
         pseudoinverse's parabolic-blend path), for ``reference_error_max``.
+    task_tolerance : float or None
+        How closely [m] the plan claims to follow the task (the NLP's band, the closed
+        forms' ``task_tolerance`` option): the plan check reports a ``"task"`` violation
+        where the end-effector is further from the task (None: not checked).
+    task_window : float
+        Time [s] from ``t[0]`` before which the task error is not judged: what a start
+        off the task needs to take it up (:func:`planner.methods.catch_up.task_window`).
     """
 
     t: np.ndarray
@@ -74,6 +81,8 @@ class MethodResult:
     options: dict[str, Any] = field(default_factory=dict)
     stats: dict[str, Any] = field(default_factory=dict)
     reference: Task | None = None
+    task_tolerance: float | None = None
+    task_window: float = 0.0
 
 
 class PlanningMethod(ABC):

@@ -8,13 +8,11 @@ acceleration + vehicle-jerk penalty, plus drag, effort and smoothness terms. Opt
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from models.errors import InfeasibleProblemError, InvalidRequestError
-from models.spatial import rpy_matrix
 from planner.methods._nlp_replan import (
     REPLAN_SETTINGS,
     WARM_REPLAN_SETTINGS,
@@ -22,6 +20,7 @@ from planner.methods._nlp_replan import (
     reallocated_start,
 )
 from planner.methods.base import MethodResult, PlanningMethod
+from planner.methods.catch_up import catch_up_time, start_mismatch
 from planner.methods.context import PlanningContext
 from planner.methods.pseudoinverse import Pseudoinverse
 from planner.methods.udmp_closed_form import UDMPClosedForm
@@ -208,6 +207,8 @@ class UDMPNLP(PlanningMethod):
             F=np.asarray(res.F),
             options=ran,
             stats=stats,
+            task_tolerance=options.ee_tolerance,
+            task_window=0.0 if catch_up is None else catch_up.window,
         )
 
     @staticmethod
@@ -265,50 +266,15 @@ def _catch_up(
     asked = float(options.catch_up_window)
     if asked <= 0.0:
         return None
-    ee0 = np.asarray(ctx.dynamics.ee_position(ctx.q0)).ravel()
-    e0 = float(np.linalg.norm(ee0 - ee_ref[0]))
-    v_task = np.asarray(ctx.task.velocity(t[:1]))[0]
-    v_ee = np.asarray(ctx.dynamics.ee_velocity(ctx.q0, ctx.w0)).ravel()
-    mismatch = v_task - v_ee
-    v0 = float(np.linalg.norm(mismatch))
+    start = start_mismatch(ctx, t, ee_ref)
+    e0, v0 = start.position_error, start.velocity_mismatch
     if e0 <= options.ee_tolerance and v0 <= 1e-3:
         return None
-    direction = mismatch if v0 > 1e-3 else ee_ref[0] - ee0
-    needed = catch_up_time(ctx, direction, e0, v0, options.thrust_reserve)
+    needed = catch_up_time(ctx, start.direction, e0, v0, options.thrust_reserve)
     window = max(asked, needed)
     s = np.clip(1.0 - (t - t[0]) / window, 0.0, None)
     tolerance = options.ee_tolerance + (e0 + v0 * window) * s**2
     return CatchUp(window, e0, v0, tolerance, asked, needed)
-
-
-def catch_up_time(
-    ctx: PlanningContext, direction: np.ndarray, e0: float, v0: float, reserve: float = 0.0
-) -> float:
-    """The time [s] the vehicle alone needs to take up a start error ``e0`` [m] and a
-    velocity mismatch ``v0`` [m/s] along ``direction`` (NED) at its largest acceleration
-    there (bang-bang): ``(2 + sqrt 2) v0 / a + 2 sqrt(e0 / a)``, with
-    ``a = sum_i |u . e_i| F_i / (u^T M_tt u)`` over the thrusters healthy at the start
-    ``ctx.t[0]`` (reserve kept), ``u`` the direction in the body frame and ``M_tt`` the
-    translational block of the mass matrix (rigid body, added mass and the arm). The arm
-    helps, so this is an upper bound of what a plan needs (inf without authority along
-    ``u``)."""
-    robot, q0 = ctx.robot, ctx.q0
-    norm = float(np.linalg.norm(direction))
-    if norm == 0.0:
-        return 0.0
-    R_body_to_ned = np.asarray(rpy_matrix(*q0[3:6]), dtype=float)
-    u = R_body_to_ned.T @ (direction / norm)
-    healthy = robot.fault_mask(ctx.faults, float(ctx.t[0]))[: robot.n_thrusters] > 0
-    lim = np.asarray(robot.actuator_limits, dtype=float)[: robot.n_thrusters]
-    reach = np.maximum(np.abs(lim[:, 0]), np.abs(lim[:, 1]))
-    directions = np.asarray(robot.thruster_matrix, dtype=float)[:3]
-    force = float(np.sum(np.abs(u @ directions) * reach * healthy))
-    force *= 1.0 - reserve
-    mass = float(u @ np.asarray(ctx.dynamics.mass_matrix(q0), dtype=float)[:3, :3] @ u)
-    if force <= 0.0:
-        return math.inf
-    a = force / mass
-    return (2.0 + math.sqrt(2.0)) * v0 / a + 2.0 * math.sqrt(e0 / a)
 
 
 def _slots(n: int) -> int:

@@ -67,6 +67,12 @@ class ClosedFormOptions(DeclaredRoot):
         UDMP only: give vehicle roll and pitch no share of the task (``W^-1 = 0``); the
         restoring moments hold them level, and a 2 m arm turns small rolls into large
         end-effector motion, so the weighted pseudoinverse would otherwise roll the hull.
+    task_tolerance : float
+        How far [m] the end-effector may be from the task, in ``(0, 10]`` (default 0.05):
+        a plan further from it (after the time a start off the task needs to take it up,
+        :func:`planner.methods.catch_up.task_window`) has status ``"violations"`` with a
+        ``"task"`` entry. The closed forms track the task through feedback gains and do
+        not bound their error (low gains or a large ``damping`` leave the arm behind).
     """
 
     where: ClassVar[str] = "options"
@@ -88,6 +94,7 @@ class ClosedFormOptions(DeclaredRoot):
     blend_time: Annotated[Float, Field(ge=1e-3, lt=100.0, description="[s], [0.001, 100)")] = 0.5
     saturation_weights: bool = True
     lock_roll_pitch: bool = True
+    task_tolerance: Annotated[Float, Field(gt=0.0, le=10.0, description="[m], (0, 10]")] = 0.05
 
 
 class PseudoinverseOptions(ClosedFormOptions):
@@ -190,7 +197,7 @@ class NLPMethodOptions(NLPSettings):
         error [m], ``v_0`` the start velocity mismatch [m/s]) and is the plain
         ``ee_tolerance`` from ``T_c`` on; ``stats["catch_up"]`` says so. ``T_c`` is
         lengthened to the time the vehicle alone needs to catch up at its largest
-        acceleration (:func:`planner.methods.udmp_nlp.catch_up_time`; 3.2 s for
+        acceleration (:func:`planner.methods.catch_up.catch_up_time`; 3.2 s for
         ``paper-uvms`` on the unramped square) when that is longer. ``0``: no relaxation
         (a velocity mismatch over 0.05 m/s is then refused up front).
     """
