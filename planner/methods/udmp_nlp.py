@@ -28,6 +28,7 @@ from planner.requests.environment import Environment
 from planner.requests.options import NLPMethodOptions
 from planner.tasks import Task
 from planner.tasks.spectrum import acceleration_bandwidth, grid_resolution, intervals_to_resolve
+from problems.trajectory.bounds import heading_band
 from problems.trajectory.options import NLPOptions
 
 __all__ = ["DEFAULT_INTERVALS", "UDMPNLP", "default_intervals", "named_task_intervals"]
@@ -186,6 +187,14 @@ class UDMPNLP(PlanningMethod):
             "cache": getattr(nlp, "cache_hit", ""),
             "grid": grid_resolution(task, t, bandwidth).as_dict(),
         }
+        heading = heading_band(float(ctx.q0[5]), options.heading_center, options.heading_band)
+        if heading.excess > 0.0:  # a start outside the band: planned back into it
+            stats["heading_escape"] = {
+                "start_offset": heading.start_offset,
+                "band": heading.band,
+                "excess": heading.excess,
+                "back_after": heading.back_after(),
+            }
         if catch_up is not None:
             ee = np.asarray(ctx.dynamics.ee_position(np.asarray(res.q)))
             err = np.linalg.norm(ee - ee_ref, axis=1)

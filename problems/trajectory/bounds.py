@@ -1,8 +1,12 @@
 """A request as numbers for the built NLP: variable bounds, row bounds, parameters.
 
 * variables: the start state fixed, joint and roll/pitch limits and the heading band
-  ``yaw_0 +- heading_band`` (``yaw_0`` the start yaw, or ``heading_center``) at every
-  node (and midpoint), actuator bounds masked by the
+  ``yaw_0 +- heading_band`` (``yaw_0`` the start yaw, or the equivalent of
+  ``heading_center`` nearest it: yaw is an angle, a start yaw read as ``3.1 - 2 pi`` is
+  inside a band around 3.1) at every node (and midpoint); a start outside the band
+  (a re-plan of a vehicle that turned) eases its side to ``excess - d(t - t_0)`` beyond
+  the band, ``d`` the angle turned from rest at ``ESCAPE_YAW_ACCELERATION`` up to
+  ``ESCAPE_YAW_RATE`` (:class:`HeadingBand`), actuator bounds masked by the
   faults (a failed actuator is fixed at 0) and shrunk by the thrust reserve (healthy ones
   within ``(1 - thrust_reserve)`` of their limits), the end-effector reference ``r_k``
   fixed at ``ee_ref[k]``, optionally the first thrust fixed at ``F_prev`` and the end at
@@ -33,20 +37,87 @@ from problems.trajectory.transcription import EE_RHO, scales
 if TYPE_CHECKING:
     from problems.trajectory.built import BuiltNLP
 
-__all__ = ["ESCAPE_ACCELERATION", "ESCAPE_SPEED", "Bounds", "escape_distance", "make_bounds"]
+__all__ = [
+    "ESCAPE_ACCELERATION",
+    "ESCAPE_SPEED",
+    "ESCAPE_YAW_ACCELERATION",
+    "ESCAPE_YAW_RATE",
+    "Bounds",
+    "HeadingBand",
+    "escape_distance",
+    "heading_band",
+    "make_bounds",
+]
 
 #: How fast a plan that starts inside a clearance must regain it (module doc): from rest
 #: at 0.05 m/s^2 up to 0.1 m/s, so a start 2 cm inside has it back after 0.9 s.
 ESCAPE_ACCELERATION = 0.05
 ESCAPE_SPEED = 0.1
+#: How fast a plan that starts outside its heading band must turn back into it: from rest
+#: at 0.05 rad/s^2 up to 0.1 rad/s (3 deg/s^2, 6 deg/s), so a start 0.5 rad outside is back
+#: inside after 6 s.
+ESCAPE_YAW_ACCELERATION = 0.05
+ESCAPE_YAW_RATE = 0.1
 
 
-def escape_distance(tau: np.ndarray) -> np.ndarray:
-    """Distance [m] covered ``tau`` [s] after rest at :data:`ESCAPE_ACCELERATION`, capped
-    at :data:`ESCAPE_SPEED`."""
-    a, v = ESCAPE_ACCELERATION, ESCAPE_SPEED
+def escape_distance(
+    tau: np.ndarray, acceleration: float = ESCAPE_ACCELERATION, speed: float = ESCAPE_SPEED
+) -> np.ndarray:
+    """Distance [m] (or angle [rad]) covered ``tau`` [s] after rest at ``acceleration``,
+    capped at ``speed``: ``a tau^2 / 2`` up to ``tau = v / a``, then ``v tau - v^2 / 2a``."""
+    a, v = acceleration, speed
     tau = np.asarray(tau, dtype=float)
     return np.where(tau < v / a, 0.5 * a * tau**2, v * tau - 0.5 * v * v / a)
+
+
+@dataclass(frozen=True)
+class HeadingBand:
+    """The heading band of one solve [rad].
+
+    ``center`` is the equivalent (modulo ``2 pi``) of the requested centre nearest the
+    start yaw, ``band`` the half-width, ``start_offset = yaw_start - center`` (in
+    ``[-pi, pi]``) and ``excess = |start_offset| - band`` when positive (the start is
+    outside, else 0).
+    """
+
+    center: float
+    band: float
+    start_offset: float
+    excess: float
+
+    def limits(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Yaw bounds (lower, upper) [rad] ``tau`` [s] after the start: the band, with the
+        start's side eased by ``max(0, excess - d(tau))`` (``d``: :func:`escape_distance`
+        at :data:`ESCAPE_YAW_ACCELERATION`, :data:`ESCAPE_YAW_RATE`)."""
+        tau = np.asarray(tau, dtype=float)
+        ease = np.zeros_like(tau)
+        if self.excess > 0.0:
+            turned = escape_distance(tau, ESCAPE_YAW_ACCELERATION, ESCAPE_YAW_RATE)
+            ease = np.maximum(self.excess - turned, 0.0)
+        lo = np.full_like(tau, self.center - self.band)
+        hi = np.full_like(tau, self.center + self.band)
+        if self.start_offset < 0.0:
+            lo -= ease
+        elif self.start_offset > 0.0:
+            hi += ease
+        return lo, hi
+
+    def back_after(self) -> float:
+        """Time [s] after which the eased side is the band again (0 from inside)."""
+        a, v, e = ESCAPE_YAW_ACCELERATION, ESCAPE_YAW_RATE, self.excess
+        if e <= 0.0:
+            return 0.0
+        return float(np.sqrt(2.0 * e / a)) if e <= 0.5 * v * v / a else e / v + 0.5 * v / a
+
+
+def heading_band(yaw_start: float, heading_center: float | None, band: float) -> HeadingBand:
+    """The :class:`HeadingBand` around ``heading_center`` [rad] (None: the start yaw) for
+    a start at ``yaw_start`` [rad]."""
+    if heading_center is None:
+        return HeadingBand(float(yaw_start), float(band), 0.0, 0.0)
+    offset = float(np.angle(np.exp(1j * (yaw_start - heading_center))))  # in [-pi, pi]
+    center = float(yaw_start) - offset
+    return HeadingBand(center, float(band), offset, max(abs(offset) - band, 0.0))
 
 
 @dataclass(frozen=True)
@@ -105,11 +176,13 @@ def _variable_bounds(
     lbx = np.full(lay.n_z, -np.inf)
     ubx = np.full(lay.n_z, np.inf)
     jl = np.asarray(robot.joint_limits)
-    qs = [lay.node_index("q")] + ([lay.mid_index("q")] if lay.midpoints else [])
-    yaw0 = float(req.q0[5]) if st.heading_center is None else st.heading_center
-    for Q in qs:
+    qs = [(lay.node_index("q"), req.t)]
+    if lay.midpoints:
+        qs.append((lay.mid_index("q"), 0.5 * (req.t[:-1] + req.t[1:])))
+    heading = heading_band(float(req.q0[5]), st.heading_center, st.heading_band)
+    for Q, t in qs:
         lbx[Q[:, 3:5]], ubx[Q[:, 3:5]] = -st.roll_pitch_limit, st.roll_pitch_limit
-        lbx[Q[:, 5]], ubx[Q[:, 5]] = yaw0 - st.heading_band, yaw0 + st.heading_band
+        lbx[Q[:, 5]], ubx[Q[:, 5]] = heading.limits(t - req.t[0])
         lbx[Q[:, 6:]], ubx[Q[:, 6:]] = jl[:, 0], jl[:, 1]
     Fi = lay.node_index("f")
     lbx[Fi] = F_lo / F_scale

@@ -226,9 +226,11 @@ class NLPSettings(DeclaredRoot):
         ``inf``: no band).
     heading_center
         ``yaw_0`` [rad] of the band, within ``+-1000`` rad (default None: the start yaw
-        ``q0[5]``). A re-plan keeps the band of the plan it replaces (``planner.replan``
-        sets the first plan's start yaw), so that the vehicle's heading stays where the
-        mission put it.
+        ``q0[5]``); the band is centred on its equivalent (modulo ``2 pi``) nearest the
+        start yaw, and a start outside the band is planned back into it
+        (:class:`problems.trajectory.bounds.HeadingBand`). A re-plan keeps the band of
+        the plan it replaces (``planner.replan`` sets the first plan's start yaw), so
+        that the vehicle's heading stays where the mission put it.
     roll_pitch_limit
         ``|roll|, |pitch| <= limit`` [rad], in ``[0.001, pi/2)`` (keeps away from the ZYX
         Euler singularity).
