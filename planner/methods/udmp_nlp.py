@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from models.errors import InfeasibleProblemError, InvalidRequestError
+from models.errors import InfeasibleProblemError, InvalidRequestError, PlanningTimeout, SolverError
 from planner.methods._nlp_replan import (
     REPLAN_SETTINGS,
     WARM_REPLAN_SETTINGS,
@@ -151,6 +151,11 @@ class UDMPNLP(PlanningMethod):
             warm = guesser.plan(grid, guesser.options(None))
         nlp = TrajectoryNLP.build(robot, N, _build_options(options.build, ctx.environment))
         ctx.deadline.check(f"before the NLP solve (build {nlp.build_time:.3g} s)")
+        # the request's own limit, or what is left of its budget when that is shorter
+        by_budget = ctx.deadline.budget is not None and ctx.deadline.remaining() < (
+            options.max_wall_time
+        )
+        limit = ctx.deadline.remaining() if by_budget else None
         try:
             res = nlp.solve(
                 t,
@@ -160,7 +165,7 @@ class UDMPNLP(PlanningMethod):
                 masks,
                 robot.actuator_limits,
                 warm_start=warm,
-                max_wall_time=None if ctx.deadline.budget is None else ctx.deadline.remaining(),
+                max_wall_time=limit,
                 settings=options,
                 rate_limits=rate_limits,
                 environment=ctx.environment.as_dict(),
@@ -168,6 +173,15 @@ class UDMPNLP(PlanningMethod):
                 current=ctx.environment.current_ned,
                 prechecked=checked,
             )
+        except PlanningTimeout as exc:  # name the request's field that ran out
+            field = "allowed_planning_time" if by_budget else "options.max_wall_time"
+            raise PlanningTimeout(exc.message, field=field, result=exc.result) from exc
+        except SolverError as exc:
+            if exc.field in NLPMethodOptions.model_fields:  # e.g. max_iter
+                raise SolverError(
+                    exc.message, field=f"options.{exc.field}", result=exc.result
+                ) from exc
+            raise
         except InfeasibleProblemError as exc:
             if hint is not None and hint[0] > 1e-3:
                 raise InfeasibleProblemError(
