@@ -161,6 +161,17 @@ def test_show_writes_png_of_instants(plan_file, tmp_path, capsys):
     assert img.shape[1] > 900 and float(np.var(img[..., :3])) > 1e-3
 
 
+@pytest.mark.parametrize("times", ["nan", "2.5", "0,inf", "-1"])
+def test_show_refuses_times_outside_the_plan(plan_file, tmp_path, capsys, times):
+    """The plan runs 0-2 s: a drawing at 2.5 s used to show the robot at 2 s, at NaN
+    an empty scene."""
+    out = tmp_path / "bad.png"
+    assert main(["show", str(plan_file), "--out", str(out), f"--times={times}"]) == 2
+    err = capsys.readouterr().err
+    assert "times" in err and "outside the plan, which runs from 0 to 2 s" in err
+    assert not out.exists()
+
+
 def test_show_writes_gif_frames(plan_file, tmp_path):
     from PIL import Image
 

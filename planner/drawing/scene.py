@@ -350,9 +350,24 @@ class Scene:
 
 
 def instants(plan: Plan, times: Sequence[float] | None = None, n: int = 6) -> list[float]:
-    """The drawn instants [s]: ``times`` (clamped to the plan), else ``n`` evenly spaced
-    from the plan's start to its end."""
+    """The drawn instants [s]: ``times``, else ``n`` evenly spaced from the plan's start
+    to its end.
+
+    Raises
+    ------
+    InvalidRequestError
+        (field ``times``) a time that is not a number or outside the plan's span (a
+        drawing at a time the plan does not reach would show another instant).
+    """
     t0, t1 = float(plan.t[0]), float(plan.t[-1])
     if times:
+        slack = 1e-9 * max(1.0, abs(t1))
+        bad = [t for t in times if not (t0 - slack <= float(t) <= t1 + slack)]
+        if bad:
+            raise InvalidRequestError(
+                f"times: {', '.join(f'{float(t):g}' for t in bad)} s outside the plan, which "
+                f"runs from {t0:g} to {t1:g} s",
+                field="times",
+            )
         return [min(max(float(t), t0), t1) for t in times]
     return list(np.linspace(t0, t1, max(int(n), 1)))
