@@ -23,6 +23,7 @@ from planner.requests.environment import Environment
 __all__ = [
     "RATIO_TOL",
     "TASK_TOL",
+    "joint_violations",
     "plan_violations",
     "require_clear_start",
     "task_violations",
@@ -93,7 +94,9 @@ def _thrust(robot: Robot, t: np.ndarray, F: np.ndarray) -> list[dict[str, Any]]:
     return out
 
 
-def _joints(robot: Robot, t: np.ndarray, q: np.ndarray) -> list[dict[str, Any]]:
+def joint_violations(robot: Robot, t: np.ndarray, q: np.ndarray) -> list[dict[str, Any]]:
+    """``{"kind": "joint_limit", "joint", "excess" [rad], "time" [s]}`` per joint that
+    leaves its limits on the samples ``t`` (K,), ``q`` (K, 6+n), at its worst."""
     out = []
     if not robot.n_joints:
         return out
@@ -243,7 +246,7 @@ def plan_violations(
         when nothing is checked), ``closest_pair``, ``yaw_range`` [rad] (largest minus
         smallest yaw).
     """
-    found = _thrust(robot, t, F) + _joints(robot, t, q)
+    found = _thrust(robot, t, F) + joint_violations(robot, t, q)
     report = clearance_report(robot, t, q, environment, between_blocks, -CLEARANCE_TOL)
     for row in report:
         if row["min_clearance"] < -CLEARANCE_TOL:

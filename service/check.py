@@ -15,6 +15,12 @@ For each sample ``k`` of a reference ``(t, q, w, w_dot)`` (e.g. from another pla
 4. per actuator the usage ratio ``F_i / max_i`` (``F_i / min_i`` for negative forces);
    a ratio above 1 is over the limit.
 
+The reference is also checked against itself and the robot: its samples must belong
+together (``q' = B(q) w`` and ``w' = w_dot`` within :data:`KINEMATIC_TOL` on every
+interval, trapezoidally: a ``w`` in the wrong frame, degrees for radians or a wrapped yaw
+break it, and the thrust computed from ``w, w_dot`` would not move the robot along
+``q``), and its joints must stay inside their limits; ``feasible`` needs both.
+
 When the pseudoinverse solution exceeds a limit at some samples the check asks a bounded
 allocation (:class:`problems.allocation.AllocationQP`, daqp or OSQP) whether another split of
 ``tau_k`` within the limits exists at those samples; ``feasible`` is the answer of the
@@ -32,10 +38,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from models.errors import InvalidRequestError
 from planner.requests.environment import Environment
-from planner.violations import CLEARANCE_TOL, clearance_report, usage_ratio
+from planner.violations import CLEARANCE_TOL, clearance_report, joint_violations, usage_ratio
 from problems.allocation.closed_form import allocate_closed_form
 
-__all__ = ["check_reference"]
+__all__ = ["KINEMATIC_TOL", "check_reference", "kinematic_defects"]
 
 #: Relative tolerance on the usage ratio (1 + this counts as at the limit) and on the
 #: unmet generalised force (relative to ``1 + |tau|``).
@@ -45,6 +51,47 @@ UNMET_TOL = 1e-6
 #: this times ``1 + max |tau|`` (the QP's slack is ~1e-8 relative when it is reachable;
 #: solver tolerance and clipping leave ~1e-5).
 BOUNDED_TOL = 1e-4
+#: Kinematic consistency: on every interval ``h`` and coordinate ``i`` the trapezoidal
+#: defects ``|(q_k+1 - q_k) / h - (q'_k + q'_k+1) / 2|`` (``q' = B(q) w``) and
+#: ``|(w_k+1 - w_k) / h - (w_dot_k + w_dot_k+1) / 2|`` stay below this times ``1 +`` the
+#: peak ``|q'_i|`` (``|w_dot_i|``) [m/s, rad/s; m/s^2, rad/s^2]. A gross check, for
+#: samples that do not belong together: a sampled motion whose rates between samples do
+#: not exceed the samples' peak has defects below twice its peak rate (mean value
+#: theorem), and a piecewise-continuous ``w_dot`` (a corner of the task) leaves up to
+#: half its jump, so plans' own references stay below 0.34 (the pseudoinverse on the
+#: square's corners); ``q`` moving while ``w = 0`` gives ``inf``-like values (57 for
+#: 1000 m in 5 s), degrees for radians 56 times the peak rate.
+KINEMATIC_TOL = 1.0
+
+
+def kinematic_defects(
+    dynamics: Any,
+    t: NDArray[np.float64],
+    q: NDArray[np.float64],
+    w: NDArray[np.float64],
+    w_dot: NDArray[np.float64],
+) -> dict[str, Any]:
+    """The relative trapezoidal defects of ``q' = B(q) w`` and ``w' = w_dot`` (see
+    :data:`KINEMATIC_TOL`): ``{"q", "w"}`` their largest values, ``"worst"`` where
+    (``{"of", "coordinate", "time"}``, the interval's start time [s]), ``"consistent"``."""
+    K, m = q.shape
+    h = np.diff(t)[:, None]
+    qd = np.asarray(dynamics.qdot(q, w), dtype=np.float64).reshape(K, m)
+    rel = {
+        "q": np.abs(np.diff(q, axis=0) / h - 0.5 * (qd[:-1] + qd[1:]))
+        / (1.0 + np.abs(qd).max(axis=0)),
+        "w": np.abs(np.diff(w, axis=0) / h - 0.5 * (w_dot[:-1] + w_dot[1:]))
+        / (1.0 + np.abs(w_dot).max(axis=0)),
+    }
+    of = max(rel, key=lambda name: float(rel[name].max()))
+    k, i = np.unravel_index(int(np.argmax(rel[of])), rel[of].shape)
+    names = list(dynamics.robot.dof_names)
+    return {
+        "q": float(rel["q"].max()),
+        "w": float(rel["w"].max()),
+        "worst": {"of": of, "coordinate": names[i], "time": float(t[k])},
+        "consistent": float(rel[of][k, i]) <= KINEMATIC_TOL,
+    }
 
 
 def _sample_weights(t: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -117,8 +164,12 @@ def check_reference(
         ``unmet_peak`` (largest ``|tau - E F|``) [N, N m], ``unmet_time`` [s];
         ``tau`` (K, 6+n), ``F`` (K, p), ``unmet`` (K, 6+n) arrays;
         ``collisions``: per checked pair ``pair``, ``min_clearance`` [m] (< 0: inside
-        the clearance), ``time`` [s], worst first; ``collision_free`` (bool); and
-        ``feasible`` is False when a pair collides.
+        the clearance), ``time`` [s], worst first; ``collision_free`` (bool);
+        ``joint_limits``: ``{"kind", "joint", "excess" [rad], "time" [s]}`` per joint
+        outside its limits, ``within_joint_limits`` (bool); ``kinematics``: the relative
+        defects of ``q' = B(q) w`` and ``w' = w_dot`` (:func:`kinematic_defects`) and
+        ``consistent`` (bool). ``feasible`` is False when a pair collides, a joint leaves
+        its limits or the samples are not consistent.
 
     Raises
     ------
@@ -210,10 +261,15 @@ def check_reference(
 
     clear = clearance_report(robot, t, arrays["q"], env)
     collision_free = all(r["min_clearance"] >= -CLEARANCE_TOL for r in clear)
+    joints = joint_violations(robot, t, arrays["q"])
+    kinematics = kinematic_defects(dynamics, t, arrays["q"], arrays["w"], arrays["w_dot"])
     return {
-        "feasible": bool(feasible) and collision_free,
+        "feasible": bool(feasible) and collision_free and not joints and kinematics["consistent"],
         "collision_free": collision_free,
         "collisions": clear,
+        "within_joint_limits": not joints,
+        "joint_limits": joints,
+        "kinematics": kinematics,
         "min_norm_within_limits": bool(min_norm_ok),
         "bounded_check": bounded,
         "allocation": "weighted-pseudoinverse (capacity-normalised)",

@@ -142,3 +142,41 @@ def test_bad_references_are_refused(paper_robot, paper_dyn, change, field):
     with pytest.raises(InvalidRequestError) as info:
         check_reference(paper_robot, *ref, dynamics=paper_dyn)
     assert info.value.field == field
+
+
+# ------------------------------------------------- the reference against itself and the robot
+@pytest.mark.parametrize("method", ["pseudoinverse", "udmp-closed-form", "udmp-nlp"])
+def test_the_planners_own_references_are_consistent(paper_robot, paper_dyn, method):
+    import planner
+
+    # the unramped square: the closed forms' accelerations jump at its corners
+    plan = planner.plan(paper_robot, {"name": "square"}, method=method)
+    res = check_reference(paper_robot, plan.t, plan.q, plan.w, plan.w_dot, dynamics=paper_dyn)
+    kin = res["kinematics"]
+    assert kin["consistent"] and kin["q"] < 0.1 and kin["w"] < 0.5
+    assert res["within_joint_limits"] and res["joint_limits"] == []
+    if method == "udmp-nlp":  # its trapezoidal rows hold these exactly
+        assert kin["q"] < 1e-6 and kin["w"] < 1e-9 and res["feasible"]
+
+
+def test_samples_that_do_not_belong_together_are_not_feasible(paper_robot, paper_dyn):
+    """``q`` moving 1000 m in 10 s while ``w = 0`` (used to be feasible and collision-free)."""
+    t, q, w, w_dot = reference_for(paper_robot, paper_dyn, wrench(paper_robot, paper_dyn))
+    q = q.copy()
+    q[:, 0] += np.linspace(0.0, 1000.0, K)
+    res = check_reference(paper_robot, t, q, w, w_dot, dynamics=paper_dyn)
+    kin = res["kinematics"]
+    assert not kin["consistent"] and not res["feasible"] and res["collision_free"]
+    assert kin["q"] == pytest.approx(100.0) and kin["worst"]["coordinate"] == "x"
+    assert kin["worst"]["of"] == "q"
+
+
+def test_joints_outside_their_limits_are_not_feasible(paper_robot, paper_dyn):
+    t, q, w, w_dot = reference_for(paper_robot, paper_dyn, wrench(paper_robot, paper_dyn))
+    q = q.copy()
+    low = float(paper_robot.joint_limits[1][0])
+    q[4:, 7] = low - 0.2  # J2 0.2 rad below its limit from t = 4 s on
+    res = check_reference(paper_robot, t, q, w, w_dot, dynamics=paper_dyn)
+    (j,) = res["joint_limits"]
+    assert j["joint"] == paper_robot.joints[1].name and j["excess"] == pytest.approx(0.2)
+    assert j["time"] == 4.0 and not res["within_joint_limits"] and not res["feasible"]
