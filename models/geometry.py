@@ -430,21 +430,13 @@ class CollisionModel:
             fn.map(q.shape[0])(q.T, np.repeat(np.asarray(env)[:, None], q.shape[0], 1))
         ).T
 
-    def report(
-        self,
-        t: np.ndarray,
-        q: np.ndarray,
-        env: np.ndarray,
-        between_blocks: Callable[[], None] | None = None,
-        below: float | None = None,
-    ) -> list[dict[str, Any]]:
-        """Per checked pair (fine samples): ``{"pair", "min_clearance" [m], "time" [s]}``
-        of its smallest clearance over the trajectory, worst first; with ``below`` [m],
-        a pair whose clearance drops below it also has ``"below_from"`` and
-        ``"below_until"`` [s], the first and last sample times where it does.
-
-        The samples are evaluated in blocks of :data:`REPORT_BLOCK`; ``between_blocks()``
-        is called before each (a deadline check: it may raise)."""
+    def pair_clearances(
+        self, q: np.ndarray, env: np.ndarray, between_blocks: Callable[[], None] | None = None
+    ) -> dict[str, np.ndarray]:
+        """Per checked pair, its smallest clearance [m] (fine samples) at each of the
+        configurations ``q`` (K, 6+n): ``{pair: (K,)}``; inactive pairs read
+        ``_INACTIVE``. Evaluated in blocks of :data:`REPORT_BLOCK`, ``between_blocks()``
+        called before each."""
         q = np.asarray(q, dtype=float)
         parts = []
         for start in range(0, q.shape[0], REPORT_BLOCK):
@@ -452,10 +444,31 @@ class CollisionModel:
                 between_blocks()
             parts.append(self.clearance(q[start : start + REPORT_BLOCK], env, fine=True))
         d = np.vstack(parts) if parts else np.zeros((0, len(self.fine_names)))  # (K, rows)
-        out: dict[str, dict[str, Any]] = {}
-        lowest: dict[str, np.ndarray] = {}  # per pair, its smallest entry at every sample
+        lowest: dict[str, np.ndarray] = {}
         for j, name in enumerate(self.fine_names):
             lowest[name] = np.minimum(lowest[name], d[:, j]) if name in lowest else d[:, j]
+        return lowest
+
+    def report(
+        self,
+        t: np.ndarray,
+        q: np.ndarray,
+        env: np.ndarray,
+        between_blocks: Callable[[], None] | None = None,
+        below: float | None = None,
+        lowest: dict[str, np.ndarray] | None = None,
+    ) -> list[dict[str, Any]]:
+        """Per checked pair (fine samples): ``{"pair", "min_clearance" [m], "time" [s]}``
+        of its smallest clearance over the trajectory, worst first; with ``below`` [m],
+        a pair whose clearance drops below it also has ``"below_from"`` and
+        ``"below_until"`` [s], the first and last sample times where it does.
+
+        The samples are evaluated in blocks of :data:`REPORT_BLOCK`; ``between_blocks()``
+        is called before each (a deadline check: it may raise). ``lowest``: the
+        :meth:`pair_clearances` of ``q`` when already computed."""
+        if lowest is None:
+            lowest = self.pair_clearances(q, env, between_blocks)
+        out: dict[str, dict[str, Any]] = {}
         for name, values in lowest.items():
             k = int(np.argmin(values))
             out[name] = {"pair": name, "min_clearance": float(values[k]), "time": float(t[k])}

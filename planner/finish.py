@@ -39,7 +39,9 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
         ee = np.asarray(dyn.ee_position(result.q))
         ee_ref = task.position(t)
         ee_raw = task.raw_position(t)
-        metrics = _metrics(ctx, result, ee, ee_ref, ee_raw)
+        coarse = 1 < len(t) <= BETWEEN_NODES_MAX_INTERVALS + 1  # see the constant
+        q_dot = np.asarray(dyn.qdot(result.q, result.w)) if coarse else None
+        metrics = _metrics(ctx, result, ee, ee_ref, ee_raw, q_dot)
     _require_finite(method, {"ee": ee, "ee_ref": ee_ref, "ee_raw": ee_raw})
     _require_finite(method, {f"metrics.{k}": v for k, v in _numbers(metrics)})
     violations, safety = plan_violations(
@@ -49,6 +51,7 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
         result.F,
         ctx.environment,
         lambda: ctx.deadline.check("checking the plan for collisions"),
+        q_dot,
     )
     metrics.update(safety)
     error = np.linalg.norm(ee - ee_ref, axis=1)
@@ -85,10 +88,11 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
     )
 
 
-#: Largest grid [intervals] whose between-node error is computed: 0.1 s at 20,000 (6 us
-#: per node for the rates and the kinematics); a grid finer than that (a closed form at a
+#: Largest grid [intervals] whose path between nodes is checked (the task error at the
+#: midpoints, collisions at :func:`planner.between_nodes.between_samples`): 0.1 s at
+#: 20,000 for the rates and the kinematics; a grid finer than that (a closed form at a
 #: task ``dt`` of 0.5 ms over 10 s) moves so little between nodes that its nodes are its
-#: path, and the metric would cost seconds the service's budget does not check.
+#: path, and the check would cost seconds the service's budget does not check.
 BETWEEN_NODES_MAX_INTERVALS = 20_000
 
 
@@ -98,6 +102,7 @@ def _metrics(
     ee: np.ndarray,
     ee_ref: np.ndarray,
     ee_raw: np.ndarray,
+    q_dot: np.ndarray | None,
 ) -> dict[str, Any]:
     robot, dyn, t = ctx.robot, ctx.dynamics, result.t
     metrics = plan_metrics(
@@ -114,8 +119,8 @@ def _metrics(
         ee_raw=ee_raw,
         joint_limits=robot.joint_limits if robot.n_joints else None,
     )
-    if 1 < len(t) <= BETWEEN_NODES_MAX_INTERVALS + 1:
-        metrics["ee_error_between_max"] = _between_node_error(ctx, result)
+    if q_dot is not None:
+        metrics["ee_error_between_max"] = _between_node_error(ctx, result, q_dot)
     if result.reference is not None:
         metrics["reference_error_max"] = float(
             np.linalg.norm(ee - result.reference.position(t), axis=1).max()
@@ -123,14 +128,14 @@ def _metrics(
     return metrics
 
 
-def _between_node_error(ctx: PlanningContext, result: MethodResult) -> float:
+def _between_node_error(ctx: PlanningContext, result: MethodResult, q_dot: np.ndarray) -> float:
     """Largest end-effector error [m] against the task at the interval midpoints of the
     plan's cubic Hermite interpolant (:func:`planner.metrics.hermite_midpoints`, rates
     ``q' = B(q) w``). ``ee_error_max`` holds at the nodes only; on a grid as coarse as
     the NLP's the path between them can stray further (and further still if ``q`` is
     interpolated linearly: the chord of a curved path)."""
     t = result.t
-    q_mid = hermite_midpoints(t, result.q, np.asarray(ctx.dynamics.qdot(result.q, result.w)))
+    q_mid = hermite_midpoints(t, result.q, q_dot)
     ee_mid = np.asarray(ctx.dynamics.ee_position(q_mid)).reshape(-1, 3)
     return float(np.linalg.norm(ee_mid - ctx.task.position(0.5 * (t[:-1] + t[1:])), axis=1).max())
 

@@ -4,25 +4,49 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["hermite_midpoints", "plan_metrics"]
+__all__ = ["hermite_midpoints", "hermite_points", "plan_metrics"]
 
 
 def _trapz(y: np.ndarray, t: np.ndarray) -> float:
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
 
 
-def hermite_midpoints(t: np.ndarray, x: np.ndarray, x_dot: np.ndarray) -> np.ndarray:
-    """Values at the interval midpoints (N, n) of the cubic Hermite interpolant of the node
-    values ``x`` (N+1, n) with derivatives ``x_dot`` (N+1, n) at the times ``t`` (N+1,):
+def hermite_points(
+    t: np.ndarray,
+    x: np.ndarray,
+    x_dot: np.ndarray,
+    s: float,
+    intervals: np.ndarray | None = None,
+) -> np.ndarray:
+    """Values (N, n) at ``t_k + s h_k`` (``0 <= s <= 1``; on the ``intervals`` (indices
+    ``k``) only, when given) of the cubic Hermite interpolant
+    of the node values ``x`` (N+1, n) with derivatives ``x_dot`` (N+1, n) at the times
+    ``t`` (N+1,), ``h_k = t_{k+1} - t_k``:
 
     .. math::
-        x_{k+1/2} = \\tfrac12 (x_k + x_{k+1}) + \\tfrac{h_k}8 (\\dot x_k - \\dot x_{k+1}),
-        \\qquad h_k = t_{k+1} - t_k
+        x(s) = (2s^3 - 3s^2 + 1) x_k + (s^3 - 2s^2 + s) h_k \\dot x_k
+             + (-2s^3 + 3s^2) x_{k+1} + (s^3 - s^2) h_k \\dot x_{k+1}
 
     (exact for cubic polynomials).
     """
-    h = np.diff(t)[:, None]
-    return 0.5 * (x[:-1] + x[1:]) + h / 8.0 * (x_dot[:-1] - x_dot[1:])
+    k = np.arange(len(t) - 1) if intervals is None else np.asarray(intervals)
+    h = (t[k + 1] - t[k])[:, None]
+    s2, s3 = s * s, s * s * s
+    return (
+        (2 * s3 - 3 * s2 + 1) * x[k]
+        + (s3 - 2 * s2 + s) * h * x_dot[k]
+        + (-2 * s3 + 3 * s2) * x[k + 1]
+        + (s3 - s2) * h * x_dot[k + 1]
+    )
+
+
+def hermite_midpoints(t: np.ndarray, x: np.ndarray, x_dot: np.ndarray) -> np.ndarray:
+    """:func:`hermite_points` at ``s = 1/2``:
+
+    .. math::
+        x_{k+1/2} = \\tfrac12 (x_k + x_{k+1}) + \\tfrac{h_k}8 (\\dot x_k - \\dot x_{k+1}).
+    """
+    return hermite_points(t, x, x_dot, 0.5)
 
 
 def plan_metrics(

@@ -228,6 +228,8 @@ def describe_violation(v: dict[str, Any]) -> str:
         )
         if "from" in v and v["until"] > v["from"]:
             line += f" (inside from {v['from']:.2f} to {v['until']:.2f} s)"
+        if v.get("between_nodes"):
+            line += ", between nodes (the nodes are clear)"
         return line
     return str(v)
 

@@ -18,9 +18,11 @@ from models.build_cache import BuildCache
 from models.errors import InfeasibleProblemError
 from models.geometry import CollisionModel, EnvironmentLayout, is_environment_pair
 from models.robot import Robot
+from planner.between_nodes import between_samples
 from planner.requests.environment import Environment
 
 __all__ = [
+    "BETWEEN_TOL",
     "RATIO_TOL",
     "TASK_TOL",
     "joint_violations",
@@ -40,6 +42,10 @@ CLEARANCE_TOL = 1e-4
 #: An end-effector counts as off its task beyond its tolerance plus this [m] (the NLP's
 #: solution sits on its band to IPOPT's tolerance).
 TASK_TOL = 1e-5
+#: A clearance between a plan's nodes counts as violated below ``-BETWEEN_TOL`` [m]: the
+#: NLP holds its clearances at its nodes, and its Hermite path dips between them by a
+#: fraction of a millimetre (sphere on the line: 0.09 mm at 100 intervals, 0.46 mm at 40).
+BETWEEN_TOL = 1e-3
 #: Points per link axis of the collision check.
 CHECK_SAMPLES = 21
 #: Checking models kept in memory (one per robot geometry and obstacle layout).
@@ -129,11 +135,16 @@ def clearance_report(
     first (:meth:`models.geometry.CollisionModel.report`; ``between_blocks`` is called
     between blocks of samples, e.g. a deadline check; ``below`` adds when a pair is
     below that clearance)."""
+    model, env = _checking(robot, environment)
+    return model.report(t, q, env, between_blocks, below)
+
+
+def _checking(robot: Robot, environment: Environment) -> tuple[CollisionModel, np.ndarray]:
+    """The checking model of ``environment``'s layout and its environment vector."""
     counts = environment.counts()
     layout = EnvironmentLayout(counts["sphere"], counts["capsule"], counts["box"])
     model = checking_model(robot, layout, environment.seabed is not None)
-    env = layout.encode(environment.as_dict(), environment.clearance)
-    return model.report(t, q, env, between_blocks, below)
+    return model, layout.encode(environment.as_dict(), environment.clearance)
 
 
 def require_clear_start(robot: Robot, t0: float, q0: np.ndarray, environment: Environment) -> None:
@@ -221,6 +232,7 @@ def plan_violations(
     F: np.ndarray,
     environment: Environment,
     between_blocks: Callable[[], None] | None = None,
+    q_dot: np.ndarray | None = None,
 ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """``(violations, metrics)`` of a plan.
 
@@ -232,6 +244,12 @@ def plan_violations(
         What the hull and links must keep clear of (and their clearance).
     between_blocks
         Called between blocks of the collision check (a deadline check; it may raise).
+    q_dot
+        The coordinates' rates ``B(q) w`` (N+1, 6+n): then the plan's Hermite path between
+        its nodes is checked too (:func:`planner.between_nodes.between_samples`, on the
+        intervals whose nodes are close enough to a contact for the motion between them
+        to reach it), and a pair counts as inside its clearance there below
+        ``-BETWEEN_TOL``.
 
     Returns
     -------
@@ -239,31 +257,49 @@ def plan_violations(
         ``{"kind": "thrust", "actuator", "peak_ratio", "time", "time_over"}``,
         ``{"kind": "joint_limit", "joint", "excess" [rad], "time"}``,
         ``{"kind": "collision", "pair", "clearance" [m, < 0], "required" [m], "time",
-        "from", "until"}`` (the worst instant, and the first and last grid times inside
-        the clearance [s]).
+        "from", "until", "between_nodes"}`` (the worst instant, the first and last checked
+        times inside the clearance [s], and whether it is between nodes only: the
+        nodes of the pair are clear).
     metrics
-        ``min_clearance`` [m] (over every pair, with the clearance subtracted; ``None``
-        when nothing is checked), ``closest_pair``, ``yaw_range`` [rad] (largest minus
-        smallest yaw).
+        ``min_clearance`` [m] (over every pair at the nodes, with the clearance
+        subtracted; ``None`` when nothing is checked), ``closest_pair``,
+        ``min_clearance_between_nodes`` [m] (with ``between``), ``yaw_range`` [rad]
+        (largest minus smallest yaw).
     """
     found = _thrust(robot, t, F) + joint_violations(robot, t, q)
-    report = clearance_report(robot, t, q, environment, between_blocks, -CLEARANCE_TOL)
+    model, env = _checking(robot, environment)
+    lowest = model.pair_clearances(q, env, between_blocks)
+    report = model.report(t, q, env, below=-CLEARANCE_TOL, lowest=lowest)
+    at_nodes = {}
     for row in report:
         if row["min_clearance"] < -CLEARANCE_TOL:
-            found.append(
-                {
-                    "kind": "collision",
-                    "pair": row["pair"],
-                    "clearance": row["min_clearance"],
-                    "required": environment.clearance,
-                    "time": row["time"],
-                    "from": row["below_from"],
-                    "until": row["below_until"],
-                }
-            )
+            at_nodes[row["pair"]] = _collision(row, environment, between_nodes=False)
     metrics = {
         "min_clearance": report[0]["min_clearance"] if report else None,
         "closest_pair": report[0]["pair"] if report else None,
         "yaw_range": float(np.ptp(q[:, 5])),
     }
-    return found, metrics
+    if q_dot is not None and report:
+        nearest = np.min(np.vstack(list(lowest.values())), axis=0)  # (N+1,) every pair
+        t_b, q_b = between_samples(robot, t, q, q_dot, nearest, BETWEEN_TOL)
+        rows = model.report(t_b, q_b, env, between_blocks, -BETWEEN_TOL) if len(t_b) else []
+        metrics["min_clearance_between_nodes"] = min(
+            [r["min_clearance"] for r in rows[:1]] + [report[0]["min_clearance"]]
+        )
+        for row in rows:
+            if row["min_clearance"] < -BETWEEN_TOL and row["pair"] not in at_nodes:
+                at_nodes[row["pair"]] = _collision(row, environment, between_nodes=True)
+    return found + list(at_nodes.values()), metrics
+
+
+def _collision(row: dict[str, Any], environment: Environment, between_nodes: bool) -> dict:
+    return {
+        "kind": "collision",
+        "pair": row["pair"],
+        "clearance": row["min_clearance"],
+        "required": environment.clearance,
+        "time": row["time"],
+        "from": row["below_from"],
+        "until": row["below_until"],
+        "between_nodes": between_nodes,
+    }

@@ -6,7 +6,9 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 import planner
-from planner.metrics import hermite_midpoints
+from planner.between_nodes import BETWEEN_MAX_SAMPLES, BETWEEN_STEP, between_samples, motion_bound
+from planner.metrics import hermite_midpoints, hermite_points
+from planner.plan_result import describe_violation
 
 
 def test_hermite_midpoints_match_scipys_cubic_hermite_spline_on_an_uneven_grid():
@@ -47,3 +49,76 @@ def test_a_plan_reports_the_task_error_at_its_interval_midpoints(paper_robot, pa
     # the closed form's grid is fine: between its nodes the error is what the nodes show
     assert abs(between - plan.metrics["ee_error_max"]) < 0.05 * plan.metrics["ee_error_max"]
     assert ("task error between nodes", f"{between:.4g} m") in plan.summary_rows()
+
+
+# ------------------------------------------------------------- collisions between the nodes
+def test_hermite_points_match_scipy_at_any_fraction_and_on_chosen_intervals():
+    rng = np.random.default_rng(11)
+    t = np.cumsum(rng.uniform(0.05, 0.3, 9))
+    x, x_dot = rng.normal(size=(9, 3)), rng.normal(size=(9, 3))
+    spline = CubicHermiteSpline(t, x, x_dot, axis=0)
+    for s in (0.0, 0.2, 0.5, 0.9, 1.0):
+        expected = spline(t[:-1] + s * np.diff(t))
+        np.testing.assert_allclose(hermite_points(t, x, x_dot, s), expected, atol=1e-12)
+        k = np.array([1, 4, 7])
+        np.testing.assert_allclose(
+            hermite_points(t, x, x_dot, s, intervals=k), expected[k], atol=1e-12
+        )
+
+
+def test_the_motion_bound_covers_the_end_effectors_path_between_nodes(paper_robot, paper_dyn):
+    """Brute force: the end-effector (the arm's farthest point) sampled densely along the
+    Hermite path; its path length inside every interval stays below the bound."""
+    plan = planner.plan(
+        paper_robot, {"name": "square", "params": {"dt": 0.25}}, method="pseudoinverse"
+    )
+    t, q = plan.t, plan.q
+    qd = np.asarray(paper_dyn.qdot(q, plan.w))
+    fractions = np.linspace(0.0, 1.0, 41)
+    ee = np.stack(
+        [np.asarray(paper_dyn.ee_position(hermite_points(t, q, qd, s))) for s in fractions], axis=1
+    )  # (N, 41, 3)
+    length = np.linalg.norm(np.diff(ee, axis=1), axis=2).sum(axis=1)
+    bound = motion_bound(paper_robot, q)
+    assert np.all(length <= bound) and length.max() > 0.05  # it moves, and within the bound
+
+
+def test_between_samples_split_each_interval_by_its_motion_and_skip_clear_ones(
+    paper_robot, paper_dyn
+):
+    plan = planner.plan(
+        paper_robot, {"name": "line", "params": {"dt": 0.5}}, method="pseudoinverse"
+    )
+    t, q = plan.t, plan.q
+    qd = np.asarray(paper_dyn.qdot(q, plan.w))
+    bound = motion_bound(paper_robot, q)
+    splits = np.clip(np.ceil(bound / BETWEEN_STEP), 2, BETWEEN_MAX_SAMPLES + 1)
+    t_b, q_b = between_samples(paper_robot, t, q, qd)
+    assert len(t_b) == int((splits - 1).sum()) and np.all(np.diff(t_b) > 0)
+    assert np.all((t_b > t[0]) & (t_b < t[-1])) and q_b.shape == (len(t_b), q.shape[1])
+    far = np.full(len(t), 10.0)  # every node 10 m from any contact: nothing to sample
+    assert len(between_samples(paper_robot, t, q, qd, far)[0]) == 0
+    near = far.copy()
+    near[3:5] = 0.0  # only the interval between nodes 3 and 4 can reach a contact
+    t_n, _ = between_samples(paper_robot, t, q, qd, near)
+    assert len(t_n) == int(splits[3] - 1) and np.all((t_n > t[3]) & (t_n < t[4]))
+
+
+def test_a_link_that_passes_through_a_thin_obstacle_between_nodes_is_a_collision(paper_robot):
+    """A 2 cm sphere where the end-effector passes between two nodes 0.5 s apart: both
+    nodes are clear (it used to be "ok"), link 3 drives through it between them."""
+    task = {
+        "name": "line",
+        "params": {"length": 2.0, "duration": 5.0, "direction": [0, 1, 0], "dt": 0.5},
+    }
+    free = planner.plan(paper_robot, task, method="pseudoinverse")
+    k = int(np.argmax(np.linalg.norm(np.diff(free.ee, axis=0), axis=1)))
+    centre = (0.5 * (free.ee[k] + free.ee[k + 1])).tolist()
+    env = {"obstacles": [{"sphere": {"center": centre, "radius": 0.02}}], "clearance": 0.0}
+    plan = planner.plan(paper_robot, task, method="pseudoinverse", environment=env)
+    assert plan.metrics["min_clearance"] > 0.01  # the nodes are clear
+    (hit,) = [v for v in plan.stats["violations"] if v["kind"] == "collision"]
+    assert hit["between_nodes"] and "sphere 0" in hit["pair"] and hit["clearance"] < -0.05
+    assert plan.t[k] < hit["time"] < plan.t[k + 1]
+    assert plan.metrics["min_clearance_between_nodes"] == hit["clearance"]
+    assert "between nodes" in describe_violation(hit)
