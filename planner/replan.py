@@ -30,7 +30,7 @@ import numpy as np
 
 from models.dynamics import Dynamics
 from models.dynamics_cache import shared_dynamics
-from models.errors import InvalidRequestError
+from models.errors import InfeasibleProblemError, InvalidRequestError, PlanningTimeout, SolverError
 from models.robot import Robot
 from models.robot_file import load_robot
 from planner.api import resolve_start_state
@@ -46,6 +46,9 @@ __all__ = ["MIN_REPLAN_SPAN", "TaskAnchor", "replan", "replan_request", "task_fi
 
 #: Shortest horizon a re-plan covers [s] (the shortest plan, see ``planner.plan``).
 MIN_REPLAN_SPAN = 0.1
+#: A measured end-effector further than this from the task [m] is named in a re-plan's
+#: solver or infeasibility error (a wrong ``origin`` is the likelier cause).
+FAR_START = 1.0
 
 
 @dataclass(frozen=True)
@@ -191,15 +194,28 @@ def replan(
         env,
         warm_start=src.plan,
     )
-    result = chosen.plan(ctx, tuned)
-    deadline.check(f"by method {name!r}")
     ee0 = np.asarray(dyn.ee_position(q0)).ravel()
+    start_error = float(np.linalg.norm(ee0 - src.task.position(t_now)[0]))
+    try:
+        result = chosen.plan(ctx, tuned)
+    except (SolverError, InfeasibleProblemError) as exc:
+        if isinstance(exc, PlanningTimeout) or start_error <= FAR_START:
+            raise
+        raise type(exc)(  # a start far off the task is the likelier cause: say so
+            f"{exc.message} (the measured end-effector is {start_error:.4g} m from the task "
+            f"at t = {t_now:g} s, whose origin is "
+            f"{np.round(np.asarray(src.task.origin, dtype=float), 3).tolist()} m: is the "
+            "origin right?)",
+            field=exc.field,
+            result=exc.result,
+        ) from exc
+    deadline.check(f"by method {name!r}")
     info = {
         "t": t_now,
         "previous": "plan" if warm else "anchor",
         "warm_start": result.stats.get("warm_start", "n/a"),
         "intervals": len(result.t) - 1,
-        "start_error": float(np.linalg.norm(ee0 - src.task.position(t_now)[0])),
+        "start_error": start_error,
         "origin": np.asarray(src.task.origin, dtype=float).tolist(),
         "heading": heading,
         "options_set": sorted(set(tuned.model_fields_set) - set(opts.model_fields_set)),

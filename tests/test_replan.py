@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import planner
-from models.errors import InvalidRequestError, PlanFileError
+from models.errors import InvalidRequestError, PlanFileError, SolverError
 from planner.methods._nlp_replan import HORIZON_CLASSES, horizon_intervals
 from planner.simulation.references import interp_columns
 
@@ -272,3 +272,18 @@ def test_the_replan_start_allocates_the_forces_of_the_current(paper_robot, paper
     assert np.abs(supplied - in_still)[:, :3].max() > 10.0
     default = reallocated_start(still, paper_robot, paper_dyn, (), 0.0, 0.1)
     assert np.abs(default["F"] @ E.T - in_still).max() < 1e-3 * np.abs(in_still).max()
+
+
+def test_a_replan_that_fails_far_from_its_task_names_the_start_error_and_the_origin(
+    paper_robot, paper_dyn
+):
+    """An anchor placed 10 km off (a wrong origin): the closed form diverges, and the
+    error says how far the measured end-effector is from the task (it named neither)."""
+    q = np.array(paper_robot.home_q)
+    ee0 = np.asarray(paper_dyn.ee_position(q)).ravel()
+    task = {"name": "line", "params": {"length": 1.0, "duration": 5.0}}
+    anchor = planner.TaskAnchor(paper_robot, task, (ee0 + np.array([1e4, 0.0, 0.0])).tolist())
+    with pytest.raises(SolverError) as err:
+        planner.replan(anchor, 1.0, {"q": q.tolist()})
+    assert "1e+04 m from the task at t = 1 s" in str(err.value)
+    assert "is the origin right?" in str(err.value)
