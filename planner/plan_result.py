@@ -219,6 +219,11 @@ def describe_violation(v: dict[str, Any]) -> str:
         if v["window"] > 0.0:
             line += f", judged from t = {v['checked_from']:.2f} s"
         return line + ")"
+    if kind == "surface":
+        return (
+            f"{v['body']} {v['height']:.3g} m above the surface at t = {v['time']:.2f} s "
+            f"(out of the water from {v['from']:.2f} to {v['until']:.2f} s)"
+        )
     if kind == "joint_limit":
         return f"{v['joint']} {v['excess']:.3g} rad past its limit at t = {v['time']:.2f} s"
     if kind == "collision":

@@ -28,6 +28,7 @@ __all__ = [
     "joint_violations",
     "plan_violations",
     "require_clear_start",
+    "surface_violations",
     "task_violations",
     "usage_ratio",
 ]
@@ -256,17 +257,18 @@ def plan_violations(
     violations
         ``{"kind": "thrust", "actuator", "peak_ratio", "time", "time_over"}``,
         ``{"kind": "joint_limit", "joint", "excess" [rad], "time"}``,
-        ``{"kind": "collision", "pair", "clearance" [m, < 0], "required" [m], "time",
-        "from", "until", "between_nodes"}`` (the worst instant, the first and last checked
-        times inside the clearance [s], and whether it is between nodes only: the
-        nodes of the pair are clear).
+        ``{"kind": "surface", "body", "height" [m], "time", "from", "until"}``
+        (:func:`surface_violations`), ``{"kind": "collision", "pair", "clearance"
+        [m, < 0], "required" [m], "time", "from", "until", "between_nodes"}`` (the worst
+        instant, the first and last checked times inside the clearance [s], and whether
+        it is between nodes only: the nodes of the pair are clear).
     metrics
         ``min_clearance`` [m] (over every pair at the nodes, with the clearance
         subtracted; ``None`` when nothing is checked), ``closest_pair``,
-        ``min_clearance_between_nodes`` [m] (with ``between``), ``yaw_range`` [rad]
+        ``min_clearance_between_nodes`` [m] (with ``q_dot``), ``yaw_range`` [rad]
         (largest minus smallest yaw).
     """
-    found = _thrust(robot, t, F) + joint_violations(robot, t, q)
+    found = _thrust(robot, t, F) + joint_violations(robot, t, q) + surface_violations(robot, t, q)
     model, env = _checking(robot, environment)
     lowest = model.pair_clearances(q, env, between_blocks)
     report = model.report(t, q, env, below=-CLEARANCE_TOL, lowest=lowest)
@@ -290,6 +292,33 @@ def plan_violations(
             if row["min_clearance"] < -BETWEEN_TOL and row["pair"] not in at_nodes:
                 at_nodes[row["pair"]] = _collision(row, environment, between_nodes=True)
     return found + list(at_nodes.values()), metrics
+
+
+#: The free surface as the checking model's plane: ``z = 0`` NED, water below it.
+_SURFACE = {"seabed": {"point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, -1.0]}, "clearance": 0.0}
+
+
+def surface_violations(robot: Robot, t: np.ndarray, q: np.ndarray) -> list[dict[str, Any]]:
+    """``{"kind": "surface", "body", "height" [m], "time" [s], "from", "until"}`` per body
+    (the hull, each link) that rises above the free surface ``z = 0`` (NED) at the plans'
+    nodes: ``height`` its largest height above the water, ``from``/``until`` the first
+    and last node times it is out of it. Out of the water the model's buoyancy and
+    added mass do not hold, and the thrusters suck air."""
+    env = Environment.parse(_SURFACE, "environment")
+    out = []
+    for row in clearance_report(robot, t, q, env, below=-CLEARANCE_TOL):
+        if row["min_clearance"] < -CLEARANCE_TOL:
+            out.append(
+                {
+                    "kind": "surface",
+                    "body": row["pair"].split(" / ")[0],
+                    "height": -row["min_clearance"],
+                    "time": row["time"],
+                    "from": row["below_from"],
+                    "until": row["below_until"],
+                }
+            )
+    return out
 
 
 def _collision(row: dict[str, Any], environment: Environment, between_nodes: bool) -> dict:

@@ -78,3 +78,13 @@ def random_state(robot, rng: np.random.Generator, scale: float = 1.0):
     q = np.concatenate([rng.normal(size=3), rng.uniform(-0.6, 0.6, 3), rng.uniform(-1.5, 1.5, n)])
     w = scale * rng.normal(size=6 + n)
     return q, w
+
+
+def at_home_depth(q_frozen, robot) -> np.ndarray:
+    """Coordinates (K, 6+n) frozen with the robot's home at the surface (z = 0, the
+    presets' home before they moved 5 m down), moved to its home depth: the dynamics do
+    not depend on the position (buoyancy and restoring moments depend on the attitude
+    only, a current is uniform), so the same plan deeper is the frozen one translated."""
+    q = np.array(q_frozen, dtype=float)
+    q[:, 2] += float(robot.home_q[2])
+    return q

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import at_home_depth
 
 import models
 import planner
@@ -89,6 +90,8 @@ def test_plan_matches_the_frozen_reference(case, frozen, dynamics):
     got = {"q": p.q[idx], "w": p.w[idx], "w_dot": p.w_dot[idx], "F": p.F[idx[idx < len(p.F)]]}
     for key, value in got.items():
         ref = frozen[f"{cid}/{key}"]
+        if key == "q" and "start_state" not in case:  # frozen from a home at the surface
+            ref = at_home_depth(ref, dyn.robot)
         scale = max(1.0, float(np.abs(ref).max()))
         err = float(np.abs(value - ref).max()) / scale
         tol = TOL_ROUNDING.get(cid, {}).get(key, TOL["frozen_plan"])

@@ -21,12 +21,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import at_home_depth
 
+import models
 from planner.compiled import COMPILER
 from problems.trajectory.compile import compiler_available
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "still_water_reference.npz"
+PAPER = models.load_robot("paper-uvms")
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +38,13 @@ def frozen():
         return {k: data[k] for k in data.files}
 
 
-def _compare(now: dict, ref: dict, keys: list[str], exact: bool = False) -> None:
+def _compare(
+    now: dict, ref: dict, keys: list[str], exact: bool = False, from_file: bool = True
+) -> None:
+    ref = dict(ref)
+    for k in keys:  # the file's coordinates were frozen from a home at the surface
+        if k.endswith("/q") and from_file:
+            ref[k] = at_home_depth(ref[k], PAPER)
     for k in keys:
         if exact:
             assert np.array_equal(now[k], ref[k]), (k, float(np.abs(now[k] - ref[k]).max()))
@@ -58,4 +67,5 @@ def test_zero_current_is_still_water(frozen, load_benchmark):
     sw = load_benchmark("still_water")
     zero = sw.compute([0.0, 0.0, 0.0])
     _compare(zero, frozen, sorted(frozen))
-    _compare(zero, sw.compute(None), sorted(frozen), exact=compiler_available(COMPILER))
+    exact = compiler_available(COMPILER)
+    _compare(zero, sw.compute(None), sorted(frozen), exact=exact, from_file=False)

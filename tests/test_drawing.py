@@ -131,9 +131,10 @@ def test_contacts_with_obstacles_and_seabed(paper_robot, paper_dyn):
     plan = sweep_plan(paper_robot, paper_dyn)
     ee0 = [float(v) for v in plan.ee[0]]
     sphere = {"sphere": {"center": ee0, "radius": 0.2}}  # around the end-effector
-    far = dataclasses.replace(plan, environment={"obstacles": [sphere], "seabed": {"depth": 3.0}})
+    seabed = {"depth": ee0[2] + 3.0}  # 3 m below the end-effector
+    far = dataclasses.replace(plan, environment={"obstacles": [sphere], "seabed": seabed})
     got = Scene(paper_robot, far).contacts_at(0.0)
-    assert {"sphere 0", "J3 link"} <= got and "seabed" not in got  # home: z <= 1.5 m
+    assert {"sphere 0", "J3 link"} <= got and "seabed" not in got
     deep = dataclasses.replace(plan, environment={"seabed": {"depth": ee0[2]}})
     assert {"seabed", "J3 link"} <= Scene(paper_robot, deep).contacts_at(0.0)
 

@@ -142,7 +142,7 @@ def test_nlp_goes_round_a_sphere_on_the_straight_path(paper_robot, paper_dyn):
     line = {"name": "line", "params": {"length": 3.0, "duration": 12.0}}
     straight = planner.plan(paper_robot, line, "udmp-nlp", dynamics=paper_dyn)
     # on the straight plan's own path, where its hull is at t = 7.2 s (clear at the start)
-    centre, radius = np.array([1.51, 0.0, 0.28]), 0.15
+    centre, radius = np.array([1.51, 0.0, 5.28]), 0.15
     assert np.min(np.linalg.norm(straight.q[:, :3] - centre, axis=1)) < 0.05  # in its way
     env = {"obstacles": [{"sphere": {"center": centre.tolist(), "radius": radius}}]}
     around = planner.plan(paper_robot, line, "udmp-nlp", environment=env, dynamics=paper_dyn)

@@ -20,8 +20,9 @@ from problems.trajectory.bounds import ESCAPE_ACCELERATION, ESCAPE_SPEED, escape
 LINE = {"name": "line", "params": {"length": 1.0, "duration": 5.0, "direction": [0, 1, 0]}}
 # The hull's bow is at x = 1.0 m at home: a 0.3 m sphere at x = 1.33 m leaves 3 cm, inside
 # a 5 cm clearance (2 cm short); at x = 1.2 m it overlaps the hull by 10 cm.
-NEAR = {"obstacles": [{"sphere": {"center": [1.33, 0, 0], "radius": 0.3}}], "clearance": 0.05}
-INTO = {"obstacles": [{"sphere": {"center": [1.2, 0, 0], "radius": 0.3}}], "clearance": 0.05}
+# (at the home depth, z = 5 m)
+NEAR = {"obstacles": [{"sphere": {"center": [1.33, 0, 5.0], "radius": 0.3}}], "clearance": 0.05}
+INTO = {"obstacles": [{"sphere": {"center": [1.2, 0, 5.0], "radius": 0.3}}], "clearance": 0.05}
 
 
 def _start_clearance(robot, q0, env_dict):
@@ -51,7 +52,7 @@ def test_overlapping_bodies_at_the_start_are_refused_at_once(paper_robot, paper_
     assert time.perf_counter() - t0 < 5.0  # no solver run (the NLP took 25 s to refuse)
     assert e.value.field == "environment"
     assert "hull / sphere 0 by 0.1 m" in e.value.message and "t = 0 s" in e.value.message
-    seabed = {"seabed": {"depth": -3.0}}  # above the start
+    seabed = {"seabed": {"depth": 2.0}}  # above the start (5 m deep)
     with pytest.raises(InfeasibleProblemError, match="seabed") as e:
         planner.plan(paper_robot, LINE, method, environment=seabed, dynamics=paper_dyn)
     assert e.value.field == "environment"
