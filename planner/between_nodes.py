@@ -18,7 +18,13 @@ from models.geometry import hull_shape
 from models.robot import Robot
 from planner.metrics import hermite_points
 
-__all__ = ["BETWEEN_MAX_SAMPLES", "BETWEEN_STEP", "between_samples", "motion_bound"]
+__all__ = [
+    "BETWEEN_MAX_SAMPLES",
+    "BETWEEN_STEP",
+    "between_samples",
+    "motion_bound",
+    "reaches",
+]
 
 #: Largest motion [m] of any body point between two checked samples: the default
 #: clearance, so a body can go at most 2.5 cm deeper than the samples show.
@@ -28,7 +34,7 @@ BETWEEN_STEP = 0.1
 BETWEEN_MAX_SAMPLES = 15
 
 
-def _reaches(robot: Robot) -> tuple[float, np.ndarray]:
+def reaches(robot: Robot) -> tuple[float, np.ndarray]:
     """``(R, r)``: the largest distance [m] of a body point from the vehicle origin, and
     per joint ``j`` that of a point of the chain beyond it from the joint's axis (a
     bound: the sum of the offsets, lengths and radii after it)."""
@@ -49,7 +55,7 @@ def motion_bound(robot: Robot, q: np.ndarray) -> np.ndarray:
     ``|dp| + (|d roll| + |d pitch| + |d yaw|) R + sum_j |dq_j| r_j`` (the vehicle's
     translation, its rotation, whose angle is at most the sum of the Euler steps, times the
     largest reach ``R``, and each joint's step times the reach beyond it)."""
-    R, r = _reaches(robot)
+    R, r = reaches(robot)
     dq = np.abs(np.diff(q, axis=0))
     return (
         np.linalg.norm(np.diff(q[:, :3], axis=0), axis=1)

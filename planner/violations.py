@@ -18,7 +18,7 @@ from models.build_cache import BuildCache
 from models.errors import InfeasibleProblemError
 from models.geometry import CollisionModel, EnvironmentLayout, is_environment_pair
 from models.robot import Robot
-from planner.between_nodes import between_samples
+from planner.between_nodes import between_samples, reaches
 from planner.requests.environment import Environment
 
 __all__ = [
@@ -268,7 +268,8 @@ def plan_violations(
         ``min_clearance_between_nodes`` [m] (with ``q_dot``), ``yaw_range`` [rad]
         (largest minus smallest yaw).
     """
-    found = _thrust(robot, t, F) + joint_violations(robot, t, q) + surface_violations(robot, t, q)
+    found = _thrust(robot, t, F) + joint_violations(robot, t, q)
+    found += surface_violations(robot, t, q, between_blocks)
     model, env = _checking(robot, environment)
     lowest = model.pair_clearances(q, env, between_blocks)
     report = model.report(t, q, env, below=-CLEARANCE_TOL, lowest=lowest)
@@ -298,15 +299,22 @@ def plan_violations(
 _SURFACE = {"seabed": {"point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, -1.0]}, "clearance": 0.0}
 
 
-def surface_violations(robot: Robot, t: np.ndarray, q: np.ndarray) -> list[dict[str, Any]]:
+def surface_violations(
+    robot: Robot, t: np.ndarray, q: np.ndarray, between_blocks: Callable[[], None] | None = None
+) -> list[dict[str, Any]]:
     """``{"kind": "surface", "body", "height" [m], "time" [s], "from", "until"}`` per body
     (the hull, each link) that rises above the free surface ``z = 0`` (NED) at the plans'
     nodes: ``height`` its largest height above the water, ``from``/``until`` the first
     and last node times it is out of it. Out of the water the model's buoyancy and
-    added mass do not hold, and the thrusters suck air."""
+    added mass do not hold, and the thrusters suck air. Nodes deeper than any body
+    reaches above the vehicle's origin are not evaluated; ``between_blocks`` is called
+    between blocks of the others (a deadline check)."""
+    near = q[:, 2] < reaches(robot)[0]
+    if not near.any():
+        return []
     env = Environment.parse(_SURFACE, "environment")
     out = []
-    for row in clearance_report(robot, t, q, env, below=-CLEARANCE_TOL):
+    for row in clearance_report(robot, t[near], q[near], env, between_blocks, -CLEARANCE_TOL):
         if row["min_clearance"] < -CLEARANCE_TOL:
             out.append(
                 {
