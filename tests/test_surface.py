@@ -38,7 +38,7 @@ def test_a_plan_that_lifts_the_hull_out_of_the_water_is_not_ok(paper_robot):
     a = np.asarray(paper_robot.vehicle.semi_axes)
     top = np.array(
         [
-            z - np.linalg.norm(a * (rpy_matrix(*att).T @ [0.0, 0.0, 1.0]))
+            z - np.linalg.norm(a * (np.asarray(rpy_matrix(*att), dtype=float).T @ [0.0, 0.0, 1.0]))
             for z, att in zip(plan.q[:, 2], plan.q[:, 3:6])
         ]
     )  # NED: up is -z
