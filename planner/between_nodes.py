@@ -5,9 +5,10 @@ between them along a smooth path, which the plan check must see too (a link can 
 through a thin obstacle, a tether, between two nodes that are both clear). The path is
 the cubic Hermite interpolant of the coordinates with their rates ``q' = B(q) w``
 (:func:`planner.metrics.hermite_points`), sampled on every interval so that no body
-point moves more than :data:`BETWEEN_STEP` between two samples (by the bound of
-:func:`motion_bound`). The clearance is 1-Lipschitz in a point's position, so between two
-samples a body can be at most half of that deeper than the samples show.
+point moves more than about :data:`BETWEEN_STEP` between two samples (the bound of
+:func:`motion_bound`, shared evenly over the interval). The clearance is 1-Lipschitz
+in a point's position, so between two samples a body can be at most half of that deeper
+than the samples show.
 """
 
 from __future__ import annotations
@@ -23,11 +24,13 @@ __all__ = [
     "BETWEEN_STEP",
     "between_samples",
     "motion_bound",
+    "path_lengths",
     "reaches",
 ]
 
-#: Largest motion [m] of any body point between two checked samples: the default
-#: clearance, so a body can go at most 2.5 cm deeper than the samples show.
+#: Largest motion [m] of any body point between two checked samples (about: the
+#: interval's bound shared evenly), so a body can go about 5 cm deeper than the samples
+#: show (half of it); the NLP's plans move far less than their bound.
 BETWEEN_STEP = 0.1
 #: At most this many samples inside one interval (a step that moves the robot by more than
 #: ``BETWEEN_MAX_SAMPLES * BETWEEN_STEP`` is sampled more coarsely).
@@ -46,22 +49,46 @@ def reaches(robot: Robot) -> tuple[float, np.ndarray]:
         r[j] = tail
         tail += float(np.linalg.norm(joints[j].origin_xyz))
     hull = hull_shape(robot)
-    R_hull = float(np.linalg.norm(hull.center) + np.linalg.norm(hull.size))
-    return max(R_hull, tail), r
+    size = np.asarray(hull.size, dtype=float)
+    if hull.kind == "ellipsoid":
+        extent = float(size.max())
+    elif hull.kind == "capsule":  # [half_length, radius, radius]
+        extent = float(size[0] + size[1])
+    elif hull.kind == "box":
+        extent = float(np.linalg.norm(size))
+    else:  # no hull
+        extent = 0.0
+    return max(float(np.linalg.norm(hull.center)) + extent, tail), r
 
 
-def motion_bound(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """A bound [m] (N,) of how far any body point moves between the nodes ``q`` (N+1, 6+n):
-    ``|dp| + (|d roll| + |d pitch| + |d yaw|) R + sum_j |dq_j| r_j`` (the vehicle's
-    translation, its rotation, whose angle is at most the sum of the Euler steps, times the
-    largest reach ``R``, and each joint's step times the reach beyond it)."""
-    R, r = reaches(robot)
-    dq = np.abs(np.diff(q, axis=0))
-    return (
-        np.linalg.norm(np.diff(q[:, :3], axis=0), axis=1)
-        + dq[:, 3:6].sum(axis=1) * R
-        + dq[:, 6:] @ r
+#: ``int_0^1 |H'(s)| ds`` of both cubic Hermite basis functions of the node rates
+#: (``3s^2 - 4s + 1`` and ``3s^2 - 2s``).
+_HERMITE_RATE_LENGTH = 8.0 / 27.0
+
+
+def path_lengths(t: np.ndarray, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
+    """A bound (N, 6+n) of how far each coordinate travels along its cubic Hermite path
+    on each interval: with ``m = (q_k+1 - q_k) / h``, ``q(s) = q_k + s h m + h (H_10(s)
+    (q'_k - m) + H_11(s) (q'_k+1 - m))``, so its path length is at most ``|q_k+1 - q_k| +
+    8/27 h (|q'_k - m| + |q'_k+1 - m|)`` (the straight step, plus what rates that
+    disagree with it add: a joint that swings out and back between two equal nodes)."""
+    h = np.diff(t)[:, None]
+    step = np.diff(q, axis=0)
+    m = step / h
+    return np.abs(step) + _HERMITE_RATE_LENGTH * h * (
+        np.abs(q_dot[:-1] - m) + np.abs(q_dot[1:] - m)
     )
+
+
+def motion_bound(robot: Robot, t: np.ndarray, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
+    """A bound [m] (N,) of how far any body point travels on each interval of the Hermite
+    path through the nodes ``(t, q, q')``: ``L_x + L_y + L_z + (L_roll + L_pitch + L_yaw) R
+    + sum_j L_j r_j`` with the coordinates' :func:`path_lengths` ``L`` (the vehicle's
+    translation; its rotation, whose angle is at most the sum of the Euler angles' paths,
+    times the largest reach ``R``; each joint's path times the reach beyond it)."""
+    R, r = reaches(robot)
+    L = path_lengths(t, q, q_dot)
+    return L[:, :3].sum(axis=1) + L[:, 3:6].sum(axis=1) * R + L[:, 6:] @ r
 
 
 def between_samples(
@@ -83,7 +110,7 @@ def between_samples(
     """
     if len(t) < 2:
         return np.zeros(0), np.zeros((0, q.shape[1]))
-    bound = motion_bound(robot, q)
+    bound = motion_bound(robot, t, q, q_dot)
     splits = np.clip(np.ceil(bound / BETWEEN_STEP), 2, BETWEEN_MAX_SAMPLES + 1)
     if clearance is not None:
         reach = 0.5 * (clearance[:-1] + clearance[1:] - bound)

@@ -28,7 +28,9 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
     ``ee`` is the forward kinematics of ``result.q``, ``ee_ref`` the task at ``result.t``
     (which may be the method's own grid), ``stats["solve_time"]`` the time since the
     planning started [s]. ``stats["feasible"]`` is True when the plan violates nothing
-    (:func:`planner.violations.plan_violations`: thrust, joint limits, collisions); then
+    (:func:`planner.violations.plan_violations`: thrust, joint limits, the free surface,
+    collisions at and between the nodes; :func:`planner.violations.task_violations`:
+    the task); then
     ``stats["status"]`` is ``"ok"``, else ``"violations"`` with ``stats["violations"]``
     saying what and when.
     """

@@ -265,7 +265,9 @@ def plan_violations(
     metrics
         ``min_clearance`` [m] (over every pair at the nodes, with the clearance
         subtracted; ``None`` when nothing is checked), ``closest_pair``,
-        ``min_clearance_between_nodes`` [m] (with ``q_dot``), ``yaw_range`` [rad]
+        ``min_clearance_between_nodes`` [m] (with ``q_dot``: over the nodes and the
+        sampled intervals; an interval is sampled only where its motion could reach
+        ``BETWEEN_TOL`` into a clearance), ``yaw_range`` [rad]
         (largest minus smallest yaw).
     """
     found = _thrust(robot, t, F) + joint_violations(robot, t, q)

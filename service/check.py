@@ -17,9 +17,10 @@ For each sample ``k`` of a reference ``(t, q, w, w_dot)`` (e.g. from another pla
 
 The reference is also checked against itself and the robot: its samples must belong
 together (``q' = B(q) w`` and ``w' = w_dot`` within :data:`KINEMATIC_TOL` on every
-interval, trapezoidally: a ``w`` in the wrong frame, degrees for radians or a wrapped yaw
-break it, and the thrust computed from ``w, w_dot`` would not move the robot along
-``q``), and its joints must stay inside their limits; ``feasible`` needs both.
+interval, trapezoidally, the yaw's steps wrapped to ``(-pi, pi]``: a ``w`` in the wrong
+frame or degrees for radians break it, and the thrust computed from ``w, w_dot``
+would not move the robot along ``q``), its joints must stay inside their limits and its
+bodies under the free surface; ``feasible`` needs all of them.
 
 When the pseudoinverse solution exceeds a limit at some samples the check asks a bounded
 allocation (:class:`problems.allocation.AllocationQP`, daqp or OSQP) whether another split of
@@ -38,7 +39,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from models.errors import InvalidRequestError
 from planner.requests.environment import Environment
-from planner.violations import CLEARANCE_TOL, clearance_report, joint_violations, usage_ratio
+from planner.violations import (
+    CLEARANCE_TOL,
+    clearance_report,
+    joint_violations,
+    surface_violations,
+    usage_ratio,
+)
 from problems.allocation.closed_form import allocate_closed_form
 
 __all__ = ["KINEMATIC_TOL", "check_reference", "kinematic_defects"]
@@ -59,8 +66,8 @@ BOUNDED_TOL = 1e-4
 #: not exceed the samples' peak has defects below twice its peak rate (mean value
 #: theorem), and a piecewise-continuous ``w_dot`` (a corner of the task) leaves up to
 #: half its jump, so plans' own references stay below 0.34 (the pseudoinverse on the
-#: square's corners); ``q`` moving while ``w = 0`` gives ``inf``-like values (57 for
-#: 1000 m in 5 s), degrees for radians 56 times the peak rate.
+#: square's corners); ``q`` moving while ``w = 0`` gives ``|dq / h|`` (100 for 1000 m in
+#: 10 s), degrees for radians ``56 |q'| / (1 + |q'|)``, caught above 0.018 rad/s.
 KINEMATIC_TOL = 1.0
 
 
@@ -77,9 +84,10 @@ def kinematic_defects(
     K, m = q.shape
     h = np.diff(t)[:, None]
     qd = np.asarray(dynamics.qdot(q, w), dtype=np.float64).reshape(K, m)
+    steps = np.diff(q, axis=0)
+    steps[:, 5] = np.angle(np.exp(1j * steps[:, 5]))  # yaw is an angle: a wrap is no step
     rel = {
-        "q": np.abs(np.diff(q, axis=0) / h - 0.5 * (qd[:-1] + qd[1:]))
-        / (1.0 + np.abs(qd).max(axis=0)),
+        "q": np.abs(steps / h - 0.5 * (qd[:-1] + qd[1:])) / (1.0 + np.abs(qd).max(axis=0)),
         "w": np.abs(np.diff(w, axis=0) / h - 0.5 * (w_dot[:-1] + w_dot[1:]))
         / (1.0 + np.abs(w_dot).max(axis=0)),
     }
@@ -166,10 +174,12 @@ def check_reference(
         ``collisions``: per checked pair ``pair``, ``min_clearance`` [m] (< 0: inside
         the clearance), ``time`` [s], worst first; ``collision_free`` (bool);
         ``joint_limits``: ``{"kind", "joint", "excess" [rad], "time" [s]}`` per joint
-        outside its limits, ``within_joint_limits`` (bool); ``kinematics``: the relative
+        outside its limits, ``within_joint_limits`` (bool); ``surface``: each body above
+        the free surface (:func:`planner.violations.surface_violations`), ``under_water``
+        (bool); ``kinematics``: the relative
         defects of ``q' = B(q) w`` and ``w' = w_dot`` (:func:`kinematic_defects`) and
         ``consistent`` (bool). ``feasible`` is False when a pair collides, a joint leaves
-        its limits or the samples are not consistent.
+        its limits, a body leaves the water or the samples are not consistent.
 
     Raises
     ------
@@ -262,11 +272,15 @@ def check_reference(
     clear = clearance_report(robot, t, arrays["q"], env)
     collision_free = all(r["min_clearance"] >= -CLEARANCE_TOL for r in clear)
     joints = joint_violations(robot, t, arrays["q"])
+    surface = surface_violations(robot, t, arrays["q"])
     kinematics = kinematic_defects(dynamics, t, arrays["q"], arrays["w"], arrays["w_dot"])
+    sound = collision_free and not joints and not surface and kinematics["consistent"]
     return {
-        "feasible": bool(feasible) and collision_free and not joints and kinematics["consistent"],
+        "feasible": bool(feasible) and sound,
         "collision_free": collision_free,
         "collisions": clear,
+        "under_water": not surface,
+        "surface": surface,
         "within_joint_limits": not joints,
         "joint_limits": joints,
         "kinematics": kinematics,

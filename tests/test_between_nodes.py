@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from scipy.interpolate import CubicHermiteSpline
 
 import planner
-from planner.between_nodes import BETWEEN_MAX_SAMPLES, BETWEEN_STEP, between_samples, motion_bound
+from planner.between_nodes import BETWEEN_MAX_SAMPLES, between_samples, motion_bound, path_lengths
 from planner.metrics import hermite_midpoints, hermite_points
 from planner.plan_result import describe_violation
 
@@ -74,34 +75,58 @@ def test_the_motion_bound_covers_the_end_effectors_path_between_nodes(paper_robo
     )
     t, q = plan.t, plan.q
     qd = np.asarray(paper_dyn.qdot(q, plan.w))
-    fractions = np.linspace(0.0, 1.0, 41)
-    ee = np.stack(
-        [np.asarray(paper_dyn.ee_position(hermite_points(t, q, qd, s))) for s in fractions], axis=1
-    )  # (N, 41, 3)
-    length = np.linalg.norm(np.diff(ee, axis=1), axis=2).sum(axis=1)
-    bound = motion_bound(paper_robot, q)
+    length = _ee_path_lengths(paper_dyn, t, q, qd)
+    bound = motion_bound(paper_robot, t, q, qd)
     assert np.all(length <= bound) and length.max() > 0.05  # it moves, and within the bound
 
 
-def test_between_samples_split_each_interval_by_its_motion_and_skip_clear_ones(
-    paper_robot, paper_dyn
-):
-    plan = planner.plan(
-        paper_robot, {"name": "line", "params": {"dt": 0.5}}, method="pseudoinverse"
-    )
-    t, q = plan.t, plan.q
-    qd = np.asarray(paper_dyn.qdot(q, plan.w))
-    bound = motion_bound(paper_robot, q)
-    splits = np.clip(np.ceil(bound / BETWEEN_STEP), 2, BETWEEN_MAX_SAMPLES + 1)
+def _ee_path_lengths(dyn, t, q, qd, n=81):
+    fractions = np.linspace(0.0, 1.0, n)
+    ee = np.stack(
+        [
+            np.asarray(dyn.ee_position(hermite_points(t, q, qd, s))).reshape(-1, 3)
+            for s in fractions
+        ],
+        axis=1,
+    )  # (N, n, 3)
+    return np.linalg.norm(np.diff(ee, axis=1), axis=2).sum(axis=1)
+
+
+def test_a_joint_that_swings_out_and_back_between_equal_nodes_is_sampled(paper_robot, paper_dyn):
+    """Both nodes at home, joint 1 at +1 then -1 rad/s over 0.5 s: the straight step is 0,
+    the Hermite path swings 0.125 rad out and back (the bound counted only the step and
+    skipped the interval)."""
+    t = np.array([0.0, 0.5])
+    q = np.tile(paper_robot.home_q, (2, 1))
+    qd = np.zeros_like(q)
+    qd[:, 6] = [1.0, -1.0]
+    L = path_lengths(t, q, qd)
+    assert L[0, 6] == pytest.approx(8 / 27 * 0.5 * 2)  # >= the true 0.25 rad
+    s = np.linspace(0.0, 1.0, 401)
+    j1 = np.array([hermite_points(t, q, qd, v)[0, 6] for v in s])
+    assert np.abs(np.diff(j1)).sum() == pytest.approx(0.25, rel=1e-4) and 0.25 <= L[0, 6]
+    bound = motion_bound(paper_robot, t, q, qd)
+    assert _ee_path_lengths(paper_dyn, t, q, qd)[0] <= bound[0]
+    t_b, _ = between_samples(paper_robot, t, q, qd, np.array([0.02, 0.02]), 1e-3)
+    assert len(t_b) == BETWEEN_MAX_SAMPLES  # sampled, and finely: the arm tip swings far
+
+
+def test_between_samples_split_each_interval_by_its_motion_and_skip_clear_ones(paper_robot):
+    """The vehicle moves 0.25 m in x on the first second (rates matching the step) and
+    stays on the second: 3 parts (2 samples) there, the midpoint on the second."""
+    t = np.array([0.0, 1.0, 2.0])
+    q = np.tile(paper_robot.home_q, (3, 1))
+    q[1:, 0] += 0.25
+    qd = np.zeros_like(q)
+    qd[0, 0] = qd[1, 0] = 0.25
+    assert motion_bound(paper_robot, t, q, qd) == pytest.approx([0.25, 0.25 * 8 / 27 * 1.0])
     t_b, q_b = between_samples(paper_robot, t, q, qd)
-    assert len(t_b) == int((splits - 1).sum()) and np.all(np.diff(t_b) > 0)
-    assert np.all((t_b > t[0]) & (t_b < t[-1])) and q_b.shape == (len(t_b), q.shape[1])
-    far = np.full(len(t), 10.0)  # every node 10 m from any contact: nothing to sample
+    np.testing.assert_allclose(t_b, [1 / 3, 2 / 3, 1.5])
+    assert q_b.shape == (3, q.shape[1]) and q_b[0, 0] == pytest.approx(q[0, 0] + 0.25 / 3)
+    far = np.full(3, 10.0)  # every node 10 m from any contact: nothing to sample
     assert len(between_samples(paper_robot, t, q, qd, far)[0]) == 0
-    near = far.copy()
-    near[3:5] = 0.0  # only the interval between nodes 3 and 4 can reach a contact
-    t_n, _ = between_samples(paper_robot, t, q, qd, near)
-    assert len(t_n) == int(splits[3] - 1) and np.all((t_n > t[3]) & (t_n < t[4]))
+    near = np.array([0.0, 0.0, 10.0])  # only the first interval can reach a contact
+    np.testing.assert_allclose(between_samples(paper_robot, t, q, qd, near)[0], [1 / 3, 2 / 3])
 
 
 def test_a_link_that_passes_through_a_thin_obstacle_between_nodes_is_a_collision(paper_robot):

@@ -96,9 +96,40 @@ def test_a_replan_from_outside_the_band_turns_back_inside_within_the_profile(pla
     q[5] = 3.1 - BAND - 0.1  # the vehicle turned 0.1 rad past the band's edge
     new = planner.replan(p, p.t[k], {"q": q.tolist(), "w": p.w[k].tolist()})
     esc = new.stats["heading_escape"]
-    assert esc["excess"] == pytest.approx(0.1) and esc["start_offset"] < 0
-    assert esc["back_after"] == pytest.approx(0.1 / ESCAPE_YAW_RATE + 0.5 * ESCAPE_YAW_RATE / 0.05)
+    # (the plan's own yaw rate there, a few mrad/s, adds its stop: < 0.1 mrad, 0.1 s)
+    assert esc["excess"] == pytest.approx(0.1, abs=1e-4) and esc["start_offset"] < 0
+    back = 0.1 / ESCAPE_YAW_RATE + 0.5 * ESCAPE_YAW_RATE / ESCAPE_YAW_ACCELERATION
+    assert esc["back_after"] == pytest.approx(back, abs=0.1)
     lo, _ = heading_band(q[5], 3.1, BAND).limits(new.t - new.t[0])
     assert np.all(new.q[:, 5] >= lo - 1e-7)  # never below the eased bound
     back = new.t - new.t[0] >= esc["back_after"]
     assert np.all(new.q[back, 5] >= 3.1 - BAND - 1e-7)  # inside from then on
+
+
+def test_a_start_still_turning_away_from_the_band_first_stops_then_turns_back():
+    hb = heading_band(1.0 + BAND + 0.1, 1.0, BAND, yaw_rate=0.1)  # outside, turning out
+    stop = 0.1 / ESCAPE_YAW_ACCELERATION  # 2 s to stop, 0.1 rad further out
+    assert hb.outward_rate == 0.1 and hb.stop_time == pytest.approx(stop)
+    assert hb.excess == pytest.approx(0.1 + 0.1**2 / (2 * ESCAPE_YAW_ACCELERATION))
+    _, hi = hb.limits(np.array([0.0, stop, hb.back_after()]))
+    assert hi[0] == hi[1] == pytest.approx(1.0 + BAND + hb.excess)  # room to stop
+    assert hi[2] == pytest.approx(1.0 + BAND)
+    assert heading_band(1.0 + BAND + 0.1, 1.0, BAND, yaw_rate=-0.1).outward_rate == 0.0
+    inside = heading_band(1.0 + BAND - 0.01, 1.0, BAND, yaw_rate=0.2)  # 0.4 rad to stop
+    assert inside.excess == pytest.approx(0.4 - 0.01) and inside.start_offset > 0
+
+
+def test_a_replan_of_a_vehicle_turning_out_of_the_band_is_planned(plan_at_3_1):
+    """0.1 rad past the band's lower edge and still turning away at 0.1 rad/s (the
+    eased bound without the stop made node 1 need 2 rad/s^2)."""
+    p, k = plan_at_3_1, 10
+    q, w = p.q[k].copy(), p.w[k].copy()
+    q[5] = 3.1 - BAND - 0.1
+    w[5] = -0.1  # level hull: the body yaw rate is the yaw's rate
+    new = planner.replan(p, p.t[k], {"q": q.tolist(), "w": w.tolist()})
+    esc = new.stats["heading_escape"]
+    rate = -esc["outward_rate"]  # the yaw's rate: the body rate through B(q) (roll, pitch ~ 0)
+    assert rate == pytest.approx(-0.1, rel=1e-3)
+    lo, _ = heading_band(q[5], 3.1, BAND, yaw_rate=rate).limits(new.t - new.t[0])
+    assert np.all(new.q[:, 5] >= lo - 1e-7)
+    assert new.q[:, 5].min() < q[5]  # it did turn further out before coming back

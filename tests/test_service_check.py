@@ -180,3 +180,27 @@ def test_joints_outside_their_limits_are_not_feasible(paper_robot, paper_dyn):
     (j,) = res["joint_limits"]
     assert j["joint"] == paper_robot.joints[1].name and j["excess"] == pytest.approx(0.2)
     assert j["time"] == 4.0 and not res["within_joint_limits"] and not res["feasible"]
+
+
+def test_a_yaw_that_wraps_at_pi_is_consistent_and_a_reference_out_of_the_water_is_not(
+    paper_robot, paper_dyn
+):
+    """The vehicle turning at 0.1 rad/s through yaw = pi, level and in place (then
+    ``q' = B(q) w`` holds exactly), its yaw read in (-pi, pi] as a navigation log gives
+    it: the jump of 2 pi in ``q`` is no motion."""
+    t = np.linspace(0.0, 10.0, K)
+    q = np.tile(paper_robot.home_q, (K, 1))
+    q[:, 5] = np.pi - 0.5 + 0.1 * t
+    w = np.zeros_like(q)
+    w[:, 5] = 0.1
+    wrapped = q.copy()
+    wrapped[:, 5] = np.angle(np.exp(1j * q[:, 5]))
+    assert np.abs(np.diff(wrapped[:, 5])).max() > 6.0  # it wraps
+    for qq in (q, wrapped):
+        res = check_reference(paper_robot, t, qq, w, np.zeros_like(w), dynamics=paper_dyn)
+        assert res["kinematics"]["consistent"] and res["kinematics"]["q"] < 1e-12
+        assert res["under_water"] and res["surface"] == []
+    q[:, 2] = 0.0  # the same at the surface: half the hull in the air
+    out = check_reference(paper_robot, t, q, w, np.zeros_like(w), dynamics=paper_dyn)
+    assert not out["under_water"] and not out["feasible"]
+    assert "hull" in {v["body"] for v in out["surface"]}

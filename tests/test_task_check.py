@@ -58,10 +58,14 @@ def test_closed_forms_that_follow_the_task_have_no_task_entry():
 def test_the_closed_forms_judge_a_start_off_the_task_after_its_catch_up_time():
     """The unramped square starts moving at 0.58 m/s with the robot at rest: the error is
     judged from the vehicle's catch-up time on (2.9 s), not from t = 0."""
-    plan = planner.plan("paper-uvms", {"name": "square"}, method="udmp-closed-form")
+    options = {"task_tolerance": 0.02}  # more than after the window, less than before
+    plan = planner.plan(
+        "paper-uvms", {"name": "square"}, method="udmp-closed-form", options=options
+    )
     err = np.linalg.norm(plan.ee - plan.ee_ref, axis=1)
-    assert err.max() > 0.03 > err[plan.t >= 2.9].max()
-    assert _task(plan) == []
+    assert err.max() > 0.03 and err[plan.t >= 2.9].max() < 0.02
+    assert _task(plan) == []  # judged from the window on: within 2 cm
+    assert task_violations(plan.t, err, 0.02)[0]["time"] < 2.9  # from t = 0 it would not be
 
 
 @pytest.mark.parametrize("value", [0.0, -1.0, 11.0, float("nan")])

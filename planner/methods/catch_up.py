@@ -17,7 +17,7 @@ import numpy as np
 from models.spatial import rpy_matrix
 from planner.methods.context import PlanningContext
 
-__all__ = ["StartMismatch", "catch_up_time", "start_mismatch", "task_window"]
+__all__ = ["VELOCITY_TOL", "StartMismatch", "catch_up_time", "start_mismatch", "task_window"]
 
 #: A start velocity mismatch below this [m/s] counts as none.
 VELOCITY_TOL = 1e-3

@@ -20,7 +20,7 @@ from planner.methods._nlp_replan import (
     reallocated_start,
 )
 from planner.methods.base import MethodResult, PlanningMethod
-from planner.methods.catch_up import catch_up_time, start_mismatch
+from planner.methods.catch_up import VELOCITY_TOL, catch_up_time, start_mismatch
 from planner.methods.context import PlanningContext
 from planner.methods.pseudoinverse import Pseudoinverse
 from planner.methods.udmp_closed_form import UDMPClosedForm
@@ -132,6 +132,7 @@ class UDMPNLP(PlanningMethod):
             ctx.environment.current_ned,  # None in still water (or zero)
             options.thrust_reserve,
             options.heading_band,
+            options.heading_center,
         )
         checked: HoldingLoad | bool = True if holding is None else holding
         warm = None
@@ -175,7 +176,10 @@ class UDMPNLP(PlanningMethod):
             )
         except PlanningTimeout as exc:  # name the request's field that ran out
             field = "allowed_planning_time" if by_budget else "options.max_wall_time"
-            raise PlanningTimeout(exc.message, field=field, result=exc.result) from exc
+            message = exc.message
+            if by_budget and message.startswith("max_wall_time: "):
+                message = "allowed_planning_time: " + message[len("max_wall_time: ") :]
+            raise PlanningTimeout(message, field=field, result=exc.result) from exc
         except SolverError as exc:
             if exc.field in NLPMethodOptions.model_fields:  # e.g. max_iter
                 raise SolverError(
@@ -201,10 +205,14 @@ class UDMPNLP(PlanningMethod):
             "cache": getattr(nlp, "cache_hit", ""),
             "grid": grid_resolution(task, t, bandwidth).as_dict(),
         }
-        heading = heading_band(float(ctx.q0[5]), options.heading_center, options.heading_band)
+        yaw_rate = float(np.asarray(ctx.dynamics.qdot(ctx.q0, ctx.w0)).ravel()[5])
+        heading = heading_band(
+            float(ctx.q0[5]), options.heading_center, options.heading_band, yaw_rate
+        )
         if heading.excess > 0.0:  # a start outside the band: planned back into it
             stats["heading_escape"] = {
                 "start_offset": heading.start_offset,
+                "outward_rate": heading.outward_rate,
                 "band": heading.band,
                 "excess": heading.excess,
                 "back_after": heading.back_after(),
@@ -291,7 +299,7 @@ def _catch_up(
         return None
     start = start_mismatch(ctx, t, ee_ref)
     e0, v0 = start.position_error, start.velocity_mismatch
-    if e0 <= options.ee_tolerance and v0 <= 1e-3:
+    if e0 <= options.ee_tolerance and v0 <= VELOCITY_TOL:
         return None
     needed = catch_up_time(ctx, start.direction, e0, v0, options.thrust_reserve)
     window = max(asked, needed)

@@ -76,23 +76,33 @@ class HeadingBand:
 
     ``center`` is the equivalent (modulo ``2 pi``) of the requested centre nearest the
     start yaw, ``band`` the half-width, ``start_offset = yaw_start - center`` (in
-    ``[-pi, pi]``) and ``excess = |start_offset| - band`` when positive (the start is
-    outside, else 0).
+    ``[-pi, pi]``), ``outward_rate`` [rad/s] the start's yaw rate away from the centre
+    (0 when it turns towards it) and ``excess`` how far beyond the band the yaw gets at
+    most: ``|start_offset| + outward_rate^2 / 2a - band`` (stopping the outward turn at
+    ``a =`` :data:`ESCAPE_YAW_ACCELERATION` first) when positive, else 0.
     """
 
     center: float
     band: float
     start_offset: float
     excess: float
+    outward_rate: float = 0.0
+
+    @property
+    def stop_time(self) -> float:
+        """Time [s] to stop the outward turn at :data:`ESCAPE_YAW_ACCELERATION`."""
+        return self.outward_rate / ESCAPE_YAW_ACCELERATION
 
     def limits(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Yaw bounds (lower, upper) [rad] ``tau`` [s] after the start: the band, with the
-        start's side eased by ``max(0, excess - d(tau))`` (``d``: :func:`escape_distance`
-        at :data:`ESCAPE_YAW_ACCELERATION`, :data:`ESCAPE_YAW_RATE`)."""
+        start's side eased by ``max(0, excess - d(tau - stop_time))`` (``d``:
+        :func:`escape_distance` at :data:`ESCAPE_YAW_ACCELERATION`,
+        :data:`ESCAPE_YAW_RATE`, 0 before ``stop_time``)."""
         tau = np.asarray(tau, dtype=float)
         ease = np.zeros_like(tau)
         if self.excess > 0.0:
-            turned = escape_distance(tau, ESCAPE_YAW_ACCELERATION, ESCAPE_YAW_RATE)
+            back = np.maximum(tau - self.stop_time, 0.0)
+            turned = escape_distance(back, ESCAPE_YAW_ACCELERATION, ESCAPE_YAW_RATE)
             ease = np.maximum(self.excess - turned, 0.0)
         lo = np.full_like(tau, self.center - self.band)
         hi = np.full_like(tau, self.center + self.band)
@@ -107,17 +117,22 @@ class HeadingBand:
         a, v, e = ESCAPE_YAW_ACCELERATION, ESCAPE_YAW_RATE, self.excess
         if e <= 0.0:
             return 0.0
-        return float(np.sqrt(2.0 * e / a)) if e <= 0.5 * v * v / a else e / v + 0.5 * v / a
+        back = float(np.sqrt(2.0 * e / a)) if e <= 0.5 * v * v / a else e / v + 0.5 * v / a
+        return self.stop_time + back
 
 
-def heading_band(yaw_start: float, heading_center: float | None, band: float) -> HeadingBand:
+def heading_band(
+    yaw_start: float, heading_center: float | None, band: float, yaw_rate: float = 0.0
+) -> HeadingBand:
     """The :class:`HeadingBand` around ``heading_center`` [rad] (None: the start yaw) for
-    a start at ``yaw_start`` [rad]."""
+    a start at ``yaw_start`` [rad] turning at ``yaw_rate`` [rad/s]."""
     if heading_center is None:
         return HeadingBand(float(yaw_start), float(band), 0.0, 0.0)
     offset = float(np.angle(np.exp(1j * (yaw_start - heading_center))))  # in [-pi, pi]
     center = float(yaw_start) - offset
-    return HeadingBand(center, float(band), offset, max(abs(offset) - band, 0.0))
+    outward = max(float(np.sign(offset)) * float(yaw_rate), 0.0)
+    reach = abs(offset) + outward * outward / (2.0 * ESCAPE_YAW_ACCELERATION)
+    return HeadingBand(center, float(band), offset, max(reach - band, 0.0), outward)
 
 
 @dataclass(frozen=True)
@@ -179,7 +194,8 @@ def _variable_bounds(
     qs = [(lay.node_index("q"), req.t)]
     if lay.midpoints:
         qs.append((lay.mid_index("q"), 0.5 * (req.t[:-1] + req.t[1:])))
-    heading = heading_band(float(req.q0[5]), st.heading_center, st.heading_band)
+    yaw_rate = float(np.asarray(core.dyn.qdot(req.q0, req.w0)).ravel()[5])
+    heading = heading_band(float(req.q0[5]), st.heading_center, st.heading_band, yaw_rate)
     for Q, t in qs:
         lbx[Q[:, 3:5]], ubx[Q[:, 3:5]] = -st.roll_pitch_limit, st.roll_pitch_limit
         lbx[Q[:, 5]], ubx[Q[:, 5]] = heading.limits(t - req.t[0])

@@ -23,6 +23,7 @@ from models.dynamics import Dynamics
 from models.errors import InfeasibleProblemError
 from models.robot import Robot
 from problems.allocation.holding import HoldingLoad, check_current_authority
+from problems.trajectory.bounds import heading_band as band_of
 from problems.trajectory.layout import NLPLayout
 
 __all__ = ["Violation", "check_authority", "check_request_authority", "describe", "violations"]
@@ -58,11 +59,13 @@ def check_request_authority(
     current: np.ndarray | None = None,
     reserve: float = 0.0,
     heading_band: float = math.pi,
+    heading_center: float | None = None,
 ) -> HoldingLoad | None:
     """What every method checks before it plans: :func:`check_authority` for the fault
     sets of ``masks``, then, in a current (``current`` (3,) NED [m/s], not None and not
     zero), :func:`~problems.allocation.holding.check_current_authority` (station keeping
-    within ``limits`` less ``reserve``, over the ``heading_band``).
+    within ``limits`` less ``reserve``, over the ``heading_band`` around the NLP's band
+    centre: ``heading_center``'s equivalent nearest the start yaw, or the start yaw).
 
     Returns the station-keeping load (None in still water); raises
     :class:`~models.errors.InfeasibleProblemError` naming what is lost.
@@ -70,7 +73,9 @@ def check_request_authority(
     check_authority(dyn.robot, masks, t)
     if current is None or not np.any(current):
         return None
-    return check_current_authority(dyn, q0, current, masks, t, limits, reserve, heading_band)
+    q_band = np.array(q0, dtype=float)
+    q_band[5] = band_of(float(q0[5]), heading_center, heading_band).center
+    return check_current_authority(dyn, q_band, current, masks, t, limits, reserve, heading_band)
 
 
 def check_authority(robot: Robot, masks: np.ndarray, t: np.ndarray) -> None:

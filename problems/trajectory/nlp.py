@@ -261,6 +261,7 @@ class TrajectoryNLP:
                 req.current,
                 st.thrust_reserve,
                 st.heading_band,
+                st.heading_center,
             )
         bounds = make_bounds(core, req, st, F_prev, self._robot.file_actuator_limits)
         start = initial_point(core, warm_start, req, bounds, st)
