@@ -75,6 +75,9 @@ def test_a_replan_from_a_wrapped_yaw_reading_keeps_the_first_plans_band(plan_at_
     center = 3.1 - 2 * math.pi
     assert np.all(np.abs(new.q[:, 5] - center) <= BAND + 1e-9)
     assert np.abs(new.q[:, 5] - q[5]).max() < 0.1  # the same heading, not a turn of 2 pi
+    unwrapped = planner.replan(p, p.t[k], {"q": p.q[k].tolist(), "w": p.w[k].tolist()})
+    # the warm start is the same plan moved by -2 pi, so the solve is the same one
+    assert new.stats["iterations"] <= unwrapped.stats["iterations"] + 2
 
 
 def test_a_heading_centre_given_as_the_start_yaw_plus_2_pi_is_the_start_yaw(paper_robot):

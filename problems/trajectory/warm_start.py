@@ -77,9 +77,22 @@ def initial_point(
                 f"warm_start: needs t, q, w, w_dot and F; missing {missing}", field="warm_start"
             )
         guess = resample_guess(req.t, src["t"], src["q"], src["w"], src["w_dot"], src["F"])
+        guess = _same_turn(guess, float(req.q0[5]))
         kind = "primal"
     z = _pack(core, guess, bounds.F_scale, req.ee_ref)
     return InitialPoint(np.clip(z, bounds.lbx, bounds.ubx), None, None, kind)
+
+
+def _same_turn(guess: NodeGuess, yaw0: float) -> NodeGuess:
+    """The guess with its yaw moved by the multiple of ``2 pi`` that puts its first node
+    nearest the start yaw ``yaw0`` [rad] (a measured yaw read in ``(-pi, pi]`` against a
+    plan that turned past ``pi``: the same heading, not a turn of ``2 pi`` to clip)."""
+    turns = round((yaw0 - float(guess.q[0, 5])) / (2.0 * np.pi))
+    if turns == 0:
+        return guess
+    q = np.array(guess.q)
+    q[:, 5] += 2.0 * np.pi * turns
+    return NodeGuess(q, guess.w, guess.a, guess.F)
 
 
 def _trajectory(warm: Any) -> Mapping[str, Any]:
