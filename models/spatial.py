@@ -31,6 +31,7 @@ __all__ = [
     "rpy_matrix",
     "skew",
     "spatial_inertia",
+    "wrap_angle",
 ]
 
 
@@ -120,3 +121,10 @@ def euler_rates_matrix(phi, theta):
         ca.horzcat(0, cp, -sp),
         ca.horzcat(0, sp / ct, cp / ct),
     )
+
+
+def wrap_angle(angle):
+    """``angle`` [rad] (numbers or arrays, numpy) wrapped into ``[-pi, pi]``: the same
+    direction, the representative nearest 0 (a step of yaw from 3.1 to -3.1 is 0.08 rad,
+    not -6.2)."""
+    return np.angle(np.exp(1j * np.asarray(angle, dtype=float)))

@@ -9,6 +9,7 @@ of :class:`models.geometry.CollisionModel` at many points per link.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import Any
 
@@ -301,6 +302,12 @@ def plan_violations(
 _SURFACE = {"seabed": {"point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, -1.0]}, "clearance": 0.0}
 
 
+@functools.cache
+def _surface() -> Environment:
+    """:data:`_SURFACE` as an :class:`Environment` (frozen: parsed once)."""
+    return Environment.parse(_SURFACE, "environment")
+
+
 def surface_violations(
     robot: Robot, t: np.ndarray, q: np.ndarray, between_blocks: Callable[[], None] | None = None
 ) -> list[dict[str, Any]]:
@@ -314,7 +321,7 @@ def surface_violations(
     near = q[:, 2] < reaches(robot)[0]
     if not near.any():
         return []
-    env = Environment.parse(_SURFACE, "environment")
+    env = _surface()
     out = []
     for row in clearance_report(robot, t[near], q[near], env, between_blocks, -CLEARANCE_TOL):
         if row["min_clearance"] < -CLEARANCE_TOL:

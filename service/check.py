@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models.errors import InvalidRequestError
+from models.spatial import wrap_angle
 from planner.requests.environment import Environment
 from planner.violations import (
     CLEARANCE_TOL,
@@ -85,7 +86,7 @@ def kinematic_defects(
     h = np.diff(t)[:, None]
     qd = np.asarray(dynamics.qdot(q, w), dtype=np.float64).reshape(K, m)
     steps = np.diff(q, axis=0)
-    steps[:, 5] = np.angle(np.exp(1j * steps[:, 5]))  # yaw is an angle: a wrap is no step
+    steps[:, 5] = wrap_angle(steps[:, 5])  # yaw is an angle: a wrap is no step
     rel = {
         "q": np.abs(steps / h - 0.5 * (qd[:-1] + qd[1:])) / (1.0 + np.abs(qd).max(axis=0)),
         "w": np.abs(np.diff(w, axis=0) / h - 0.5 * (w_dot[:-1] + w_dot[1:]))

@@ -28,7 +28,7 @@ from planner.requests.environment import Environment
 from planner.requests.options import NLPMethodOptions
 from planner.tasks import Task
 from planner.tasks.spectrum import acceleration_bandwidth, grid_resolution, intervals_to_resolve
-from problems.trajectory.bounds import heading_band
+from problems.trajectory.bounds import start_heading_band
 from problems.trajectory.options import NLPOptions
 
 __all__ = ["DEFAULT_INTERVALS", "UDMPNLP", "default_intervals", "named_task_intervals"]
@@ -205,9 +205,8 @@ class UDMPNLP(PlanningMethod):
             "cache": getattr(nlp, "cache_hit", ""),
             "grid": grid_resolution(task, t, bandwidth).as_dict(),
         }
-        yaw_rate = float(np.asarray(ctx.dynamics.qdot(ctx.q0, ctx.w0)).ravel()[5])
-        heading = heading_band(
-            float(ctx.q0[5]), options.heading_center, options.heading_band, yaw_rate
+        heading = start_heading_band(
+            ctx.dynamics, ctx.q0, ctx.w0, options.heading_center, options.heading_band
         )
         if heading.excess > 0.0:  # a start outside the band: planned back into it
             stats["heading_escape"] = {

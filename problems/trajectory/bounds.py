@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from models.spatial import wrap_angle
 from problems.trajectory.inputs import Request, as_array
 from problems.trajectory.options import NLPSettings, NLPWeights
 from problems.trajectory.transcription import EE_RHO, scales
@@ -47,6 +48,7 @@ __all__ = [
     "escape_distance",
     "heading_band",
     "make_bounds",
+    "start_heading_band",
 ]
 
 #: How fast a plan that starts inside a clearance must regain it (module doc): from rest
@@ -128,11 +130,20 @@ def heading_band(
     a start at ``yaw_start`` [rad] turning at ``yaw_rate`` [rad/s]."""
     if heading_center is None:
         return HeadingBand(float(yaw_start), float(band), 0.0, 0.0)
-    offset = float(np.angle(np.exp(1j * (yaw_start - heading_center))))  # in [-pi, pi]
+    offset = float(wrap_angle(yaw_start - heading_center))
     center = float(yaw_start) - offset
     outward = max(float(np.sign(offset)) * float(yaw_rate), 0.0)
     reach = abs(offset) + outward * outward / (2.0 * ESCAPE_YAW_ACCELERATION)
     return HeadingBand(center, float(band), offset, max(reach - band, 0.0), outward)
+
+
+def start_heading_band(
+    dyn: Any, q0: np.ndarray, w0: np.ndarray, heading_center: float | None, band: float
+) -> HeadingBand:
+    """The :class:`HeadingBand` of a start state ``(q0, w0)``: its yaw, and its yaw rate
+    ``(B(q0) w0)_yaw`` [rad/s] (``dyn`` a :class:`models.Dynamics`)."""
+    yaw_rate = float(np.asarray(dyn.qdot(q0, w0)).ravel()[5])
+    return heading_band(float(q0[5]), heading_center, band, yaw_rate)
 
 
 @dataclass(frozen=True)
@@ -194,8 +205,7 @@ def _variable_bounds(
     qs = [(lay.node_index("q"), req.t)]
     if lay.midpoints:
         qs.append((lay.mid_index("q"), 0.5 * (req.t[:-1] + req.t[1:])))
-    yaw_rate = float(np.asarray(core.dyn.qdot(req.q0, req.w0)).ravel()[5])
-    heading = heading_band(float(req.q0[5]), st.heading_center, st.heading_band, yaw_rate)
+    heading = start_heading_band(core.dyn, req.q0, req.w0, st.heading_center, st.heading_band)
     for Q, t in qs:
         lbx[Q[:, 3:5]], ubx[Q[:, 3:5]] = -st.roll_pitch_limit, st.roll_pitch_limit
         lbx[Q[:, 5]], ubx[Q[:, 5]] = heading.limits(t - req.t[0])
