@@ -41,6 +41,7 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
         ee = np.asarray(dyn.ee_position(result.q))
         ee_ref = task.position(t)
         ee_raw = task.raw_position(t)
+        ctx.deadline.check("computing the plan's metrics")  # 0.8 s so far at 4e5 nodes
         coarse = 1 < len(t) <= BETWEEN_NODES_MAX_INTERVALS + 1  # see the constant
         q_dot = np.asarray(dyn.qdot(result.q, result.w)) if coarse else None
         metrics = _metrics(ctx, result, ee, ee_ref, ee_raw, q_dot)
@@ -107,6 +108,8 @@ def _metrics(
     q_dot: np.ndarray | None,
 ) -> dict[str, Any]:
     robot, dyn, t = ctx.robot, ctx.dynamics, result.t
+    drag = dyn.drag_vector(result.q, result.w, current=ctx.environment.current_ned)
+    ctx.deadline.check("computing the plan's metrics")  # the drag: 0.6 s at 4e5 nodes
     metrics = plan_metrics(
         t,
         result.q,
@@ -117,7 +120,7 @@ def _metrics(
         ee_ref,
         robot.actuator_limits,
         robot.actuator_names,
-        drag=dyn.drag_vector(result.q, result.w, current=ctx.environment.current_ned),
+        drag=drag,
         ee_raw=ee_raw,
         joint_limits=robot.joint_limits if robot.n_joints else None,
     )
