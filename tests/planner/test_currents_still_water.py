@@ -27,7 +27,7 @@ import models
 from planner.compiled import COMPILER
 from problems.trajectory.compile import compiler_available
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data" / "still_water_reference.npz"
 PAPER = models.load_robot("paper-uvms")
 

@@ -28,7 +28,7 @@ from conftest import at_home_depth
 import models
 import planner
 
-DATA = Path(__file__).parent / "data" / "closed_form_reference.npz"
+DATA = Path(__file__).resolve().parents[1] / "data" / "closed_form_reference.npz"
 #: Largest difference to the frozen plans, relative to each array's peak (at least 1).
 TOL = {"frozen_plan": 1e-9}
 #: Cases whose frozen plan is decided by rounding, with the measured reason: a 1e-15

@@ -23,7 +23,7 @@ from planner.tasks.blends import parabolic_blend_path
 from service import schema_files
 from service.processor import RequestProcessor
 
-SCHEMAS = Path(__file__).resolve().parents[1] / "service" / "schemas"
+SCHEMAS = Path(__file__).resolve().parents[2] / "service" / "schemas"
 PROCESSOR = RequestProcessor(default_planning_time=20.0)
 
 

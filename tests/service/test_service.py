@@ -778,7 +778,7 @@ def served(prefix: str, *args: str) -> Iterator[tuple[subprocess.Popen, str, Pat
     Yields (process, endpoint, log file); the process is killed if still running after.
     """
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
     with tempfile.TemporaryDirectory() as tmp:
         log_path = Path(tmp) / "serve.log"
         with open(log_path, "w") as log_file:

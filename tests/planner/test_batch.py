@@ -332,7 +332,7 @@ def test_cli_handler_exit_codes(tmp_path: Path, capsys: pytest.CaptureFixture) -
 
 
 def test_plan_job_in_process_robot_file_and_errors() -> None:
-    preset = Path(__file__).resolve().parents[1] / "models" / "presets" / "paper-uvms.toml"
+    preset = Path(__file__).resolve().parents[2] / "models" / "presets" / "paper-uvms.toml"
     req = {
         "schema": "uvms-planner/plan-request/1",
         "robot": str(preset),

@@ -238,7 +238,7 @@ def test_fingerprint_stable_and_sensitive(paper_robot):
 def test_example_robot_file_loads():
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "examples" / "custom_robot.toml"
+    path = Path(__file__).resolve().parents[2] / "examples" / "custom_robot.toml"
     r = models.load_robot(path)
     assert (r.n_dof, r.n_actuators) == (8, 10)
     buoyancy = r.water_density * (r.vehicle.volume + sum(j.link.volume for j in r.joints))
