@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
 import os
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -50,26 +47,6 @@ def paper_dyn(paper_robot):
     import models
 
     return models.Dynamics(paper_robot)
-
-
-@pytest.fixture(scope="session")
-def load_benchmark():
-    """``load_benchmark(name)``: the module ``benchmarks/<name>.py`` (some keep reference
-    implementations or frozen-file writers the tests compare against); ``sys.path`` is
-    restored after loading."""
-
-    def load(name: str):
-        path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
-        spec = importlib.util.spec_from_file_location(f"benchmark_{name}", path)
-        mod = importlib.util.module_from_spec(spec)
-        saved = list(sys.path)
-        try:
-            spec.loader.exec_module(mod)
-        finally:
-            sys.path[:] = saved
-        return mod
-
-    return load
 
 
 def random_state(robot, rng: np.random.Generator, scale: float = 1.0):

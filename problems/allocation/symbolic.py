@@ -33,7 +33,7 @@ def jacobi_sweeps(rows: int) -> int:
     """One-sided Jacobi sweeps for a block of ``rows`` coupled rows. The rotations converge
     quadratically; on dense random matrices (rank-deficient ones and ones with clustered
     singular values included) machine precision took 5 sweeps for 3 x 9, 6 for 6 x 8 and
-    7 for 9 x 11 (``tests/test_allocation_symbolic.py``); these counts leave a margin."""
+    7 for 9 x 11 (``tests/problems/test_allocation_symbolic.py``); these counts leave a margin."""
     return 6 if rows <= 3 else 8 if rows <= 6 else 10
 
 

@@ -345,6 +345,7 @@ def test_input_validation():
         h.simulate(np.zeros((10, 3)), 0.01)
 
 
+@pytest.mark.timing
 def test_step_eval_time():
     for n in (1, 8):
         h = HealeyThruster("tecnadyne-2010", n)

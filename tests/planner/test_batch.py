@@ -467,6 +467,7 @@ def _alive(pid: int) -> bool:
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+@pytest.mark.timing
 def test_workers_exit_when_the_batch_process_is_killed(tmp_path: Path) -> None:
     import signal
     import subprocess

@@ -205,6 +205,7 @@ def test_off_grid_fault_zero_from_fault_time(paper_robot, paper_dyn):
     assert np.abs(p.F[~ends_after, 1]).max() > 1.0
 
 
+@pytest.mark.timing
 def test_nlp_refuses_a_velocity_jump_quickly(paper_robot, paper_dyn):
     import time
 

@@ -5,7 +5,8 @@ square, circle, line, the ODIN moves) with both closed-form methods, faults on a
 options that change the compiled configuration (bands, drag gradient, damping) or only its
 inputs (weights, gains, substeps, start state, actuator limits). They were written by the
 per-step Python implementation (``python benchmarks/closed_form.py --freeze PATH``, which
-keeps that implementation as its "before" reference); rows are every 5th node and the last.
+times the product against that implementation, kept in ``closed_form_legacy.py`` beside
+this test); rows are every 5th node and the last.
 
 The frozen plans pin the options of their time: every case runs with
 :data:`LEGACY_OPTIONS` (the pseudoinverse's path from rest to rest through the corners,
@@ -21,6 +22,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import closed_form_legacy as legacy
 import numpy as np
 import pytest
 from conftest import at_home_depth
@@ -102,18 +104,15 @@ def test_plan_matches_the_frozen_reference(case, frozen, dynamics):
 
 
 @pytest.mark.parametrize("cid", sorted(TOL_ROUNDING))
-def test_rounding_decided_cases_match_the_interpreted_plan_on_this_machine(
-    cid, dynamics, load_benchmark
-):
+def test_rounding_decided_cases_match_the_interpreted_plan_on_this_machine(cid, dynamics):
     """Where the file can only be met loosely (its machine's rounding), the compiled plan
     must still agree with the interpreted implementation computed here."""
-    bench = load_benchmark("closed_form")
-    case = next(c for c in bench.CASES if c["id"] == cid)
+    case = next(c for c in legacy.CASES if c["id"] == cid)
     dyn = dict(dynamics)
-    after = bench.plan_case(case, dyn)
-    with bench.before():
-        ref = bench.plan_case(case, dyn)
-    for key, err in bench._differences(after, ref).items():
+    after = legacy.plan_case(case, dyn)
+    with legacy.before():
+        ref = legacy.plan_case(case, dyn)
+    for key, err in legacy._differences(after, ref).items():
         assert err <= TOL_SAME_MACHINE, f"{cid}: {key} differs by {err:.3g} (relative)"
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import at_home_depth
+from still_water_frozen import compute
 
 import models
 from planner.compiled import COMPILER
@@ -53,19 +54,17 @@ def _compare(
             assert np.abs(now[k] - ref[k]).max() <= 1e-9 * scale, k
 
 
-def test_no_current_is_todays_still_water(frozen, load_benchmark):
-    sw = load_benchmark("still_water")
-    now = sw.compute(None)
+def test_no_current_is_todays_still_water(frozen):
+    now = compute(None)
     assert set(now) == set(frozen)
     _compare(now, frozen, sorted(frozen))
 
 
-def test_zero_current_is_still_water(frozen, load_benchmark):
+def test_zero_current_is_still_water(frozen):
     """``environment.current = [0, 0, 0]`` for every method, ``current = [0, 0, 0]`` for
     the dynamics and ``simulate``: the same numbers as no current (bit for bit, compiled)
     and as the file."""
-    sw = load_benchmark("still_water")
-    zero = sw.compute([0.0, 0.0, 0.0])
+    zero = compute([0.0, 0.0, 0.0])
     _compare(zero, frozen, sorted(frozen))
     exact = compiler_available(COMPILER)
-    _compare(zero, sw.compute(None), sorted(frozen), exact=exact, from_file=False)
+    _compare(zero, compute(None), sorted(frozen), exact=exact, from_file=False)

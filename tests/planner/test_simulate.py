@@ -41,7 +41,6 @@ def test_tracks_feasible_plan_ideal_thrusters(paper_robot, line_plan):
     ee_plan = np.column_stack([np.interp(ro.t, line_plan.t, line_plan.ee[:, j]) for j in range(3)])
     assert np.sqrt(np.mean(np.sum((ro.ee - ee_plan) ** 2, axis=1))) < 1e-3
     assert ro.metrics["time_at_saturation_total"] == 0.0
-    assert ro.metrics["wall_time_ratio"] < 1.0
 
 
 def test_tracks_feasible_plan_healey(paper_robot, line_plan):
@@ -246,7 +245,14 @@ def test_saturation_tracks_feasible_plan_ideal_thrusters(paper_robot, line_plan)
     assert m["time_at_saturation_total"] == 0.0 and m["saturation_clip_time"] == 0.0
     assert m["jerk_unmet_max"] < 1e-8  # q''' = v: eta has full row rank
     assert m["command_outside_bounds"] == 0.0
-    assert m["wall_time_ratio"] < 1.0
+
+
+@pytest.mark.timing
+@pytest.mark.parametrize("controller", ["computed-torque", "saturation"])
+def test_a_rollout_runs_faster_than_real_time(paper_robot, line_plan, controller):
+    # measured 0.07-0.13 of real time on a quiet 2-core machine; 1.0 leaves room for load
+    ro = simulate(paper_robot, line_plan, thrusters="ideal", controller=controller)
+    assert ro.metrics["wall_time_ratio"] < 1.0
 
 
 def test_saturation_stays_inside_limits_on_demanding_plan(paper_robot, demanding_line_plan):

@@ -43,6 +43,7 @@ def test_the_escape_profile_starts_at_rest_and_is_continuous():
 
 
 @pytest.mark.parametrize("method", ["pseudoinverse", "udmp-closed-form", "udmp-nlp"])
+@pytest.mark.timing
 def test_overlapping_bodies_at_the_start_are_refused_at_once(paper_robot, paper_dyn, method):
     row = _start_clearance(paper_robot, paper_robot.home_q, INTO)
     assert row["pair"] == "hull / sphere 0" and row["min_clearance"] + 0.05 < -0.05

@@ -312,6 +312,7 @@ def test_hermite_simpson_is_consistent_with_the_continuous_dynamics(
 # ----------------------------------------------------------------------------- failures
 
 
+@pytest.mark.timing
 def test_faults_without_authority_are_diagnosed_before_solving(paper_robot, nlp, request_data):
     d = request_data
     masks = interval_masks(paper_robot, [("T1", 3.0), ("T2", 3.0)], d["t"])  # both surge
@@ -325,6 +326,7 @@ def test_faults_without_authority_are_diagnosed_before_solving(paper_robot, nlp,
     assert exc.value.field == "faults"
 
 
+@pytest.mark.timing
 def test_bounds_too_tight_give_a_diagnosis_not_a_hang(paper_robot, nlp, request_data):
     # IPOPT proves local infeasibility after ~160 iterations (the clearance rows lengthen
     # its restoration phase); 400 leaves room without letting a hang pass
@@ -463,11 +465,13 @@ def test_without_a_compiler_it_warns_once_and_runs_interpreted(
     assert res.objective == pytest.approx(ref.objective, rel=1e-6)
 
 
+@pytest.mark.timing
 def test_second_build_in_process_is_a_memory_hit(paper_robot, nlp, nlp_cache):
     again = TrajectoryNLP.build(paper_robot, N, cache=nlp_cache)
     assert again.cache_hit == "memory" and again.build_time < 0.05
 
 
+@pytest.mark.timing
 def test_fresh_cache_object_loads_compiled_code_from_disk_fast(paper_robot, nlp, nlp_cache):
     fresh = SolverCache(nlp_cache.directory)  # same folder, empty memory
     other_n = TrajectoryNLP.build(paper_robot, N + 10, cache=fresh)  # other N: no recompile
@@ -476,6 +480,7 @@ def test_fresh_cache_object_loads_compiled_code_from_disk_fast(paper_robot, nlp,
     assert other_n.compiled == nlp.compiled
 
 
+@pytest.mark.timing
 def test_second_process_does_not_pay_the_build(paper_robot, nlp, nlp_cache):
     code = (
         "import json, time, models\n"
@@ -540,6 +545,7 @@ def test_cache_keys_and_atomic_publication(tmp_path, monkeypatch):
     assert small.get("0") is None and small.get("2") == 2
 
 
+@pytest.mark.timing
 def test_time_budget_honoured_under_concurrency():
     """Two plans of one cached NLP at once: the second's budget still holds (no lock wait)."""
     import threading

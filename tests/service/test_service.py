@@ -279,6 +279,7 @@ BAD = {
 }
 
 
+@pytest.mark.timing
 def test_bad_inputs_get_their_code_and_the_service_keeps_answering(service, client):
     session = client._session
     for case, (payload, code, field) in BAD.items():
@@ -374,6 +375,7 @@ _PROCESSOR = RequestProcessor()
 # --------------------------------------------------------------------------- concurrency
 
 
+@pytest.mark.timing
 def test_four_clients_at_once_all_get_their_own_correct_plan(service, paper_robot):
     _, endpoint = service
     faults = [[], [(0, 3.0)], [(1, 4.0)], [(4, 5.0)]]
@@ -432,6 +434,7 @@ def client_plan(body: bytes):
     return wire.decode_plan_reply(body).plan
 
 
+@pytest.mark.timing
 def test_past_the_queue_bound_replies_busy_never_hangs(paper_robot):
     # 1 worker + 1 waiting slot: of 6 simultaneous requests 2 are planned, 4 are "busy".
     with running_server(workers=1, queue_size=1, prefix="busy/planner") as (_server, endpoint):
@@ -461,6 +464,7 @@ def test_past_the_queue_bound_replies_busy_never_hangs(paper_robot):
             assert all(r.ok is not None for h in held for r in h)
 
 
+@pytest.mark.timing
 def test_request_over_its_time_budget_is_timed_out(client):
     t0 = time.monotonic()
     with pytest.raises(PlanningTimeout) as info:  # spent before planning starts
@@ -471,6 +475,7 @@ def test_request_over_its_time_budget_is_timed_out(client):
     assert time.monotonic() - t0 < 3.0  # answered, not left to the client's timeout
 
 
+@pytest.mark.timing
 def test_closed_form_plans_wait_for_each_other_within_their_budget(monkeypatch):
     """Thread pools plan GIL-bound methods one at a time; the wait counts as budget.
 
@@ -491,6 +496,7 @@ def test_closed_form_plans_wait_for_each_other_within_their_budget(monkeypatch):
     assert proc.process("plan", body).ok  # the lock is free again
 
 
+@pytest.mark.timing
 def test_no_reply_is_an_error_not_a_hang(service):
     with PlannerClient(service[1], prefix="nobody/home", timeout=0.5) as c:
         t0 = time.monotonic()
@@ -686,6 +692,7 @@ def make_tls_files(d: Path) -> dict[str, Path]:
     return {"ca": d / "ca.pem", "cert": d / "server.pem", "key": d / "server.key"}
 
 
+@pytest.mark.timing
 def test_tls_only_clients_trusting_the_ca_get_a_plan(tmp_path):
     """A `--config` file listening on tls/ with a certificate: the CA is needed to plan."""
     tls = make_tls_files(tmp_path / "pki")

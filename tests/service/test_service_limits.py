@@ -38,6 +38,7 @@ def processor():
 # --------------------------------------------------------------------------- item 1
 
 
+@pytest.mark.timing
 def test_a_grid_too_large_for_its_budget_is_refused_at_once_and_the_next_is_served():
     with running_server(workers=1, prefix="cost/planner") as (_, endpoint):
         with PlannerClient(endpoint, prefix="cost/planner", timeout=30.0) as c:
@@ -84,6 +85,7 @@ def test_a_grid_too_large_for_its_budget_is_refused_at_once_and_the_next_is_serv
         ("udmp-closed-form", 2e-3, 0.1),
     ],
 )
+@pytest.mark.timing
 def test_the_refusal_comes_before_any_planning(processor, method, dt, budget):
     t0 = time.monotonic()
     outcome = processor.process(
@@ -101,6 +103,7 @@ def test_the_refusal_comes_before_any_planning(processor, method, dt, budget):
 
 
 @pytest.mark.parametrize("method, budget", [("pseudoinverse", 2.0), ("udmp-closed-form", 2.5)])
+@pytest.mark.timing
 def test_an_accepted_closed_form_request_is_answered_within_its_budget(processor, method, budget):
     """5e4 intervals, 2e5 steps: 1.6 s (pseudoinverse) and 2.1 s (UDMP) by the cost model,
     so accepted; 3.9 s and 6.2 s measured here, so stopped by the deadline."""

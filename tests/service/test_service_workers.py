@@ -97,6 +97,7 @@ def _plan(reply):
 
 
 @pytest.mark.parametrize("executor", ["process", "thread"])
+@pytest.mark.timing
 def test_sigterm_stops_running_plans_after_the_grace_time(executor):
     args = ("--executor", executor, "--shutdown-grace", "1", "--workers", "1")
     with served("term/planner", *args) as (proc, endpoint, log_path):
