@@ -27,32 +27,37 @@ def _test_files() -> list[Path]:
     return sorted(p for p in TESTS.rglob("test_*.py") if "__pycache__" not in p.parts)
 
 
-def _marks(decorators: list[ast.expr], src: str) -> set[str]:
+def _segment(lines: list[str], node: ast.AST) -> str:
+    """The source lines of ``node`` (whole lines: cheaper than ``ast.get_source_segment``)."""
+    return "\n".join(lines[node.lineno - 1 : node.end_lineno])
+
+
+def _marks(decorators: list[ast.expr], lines: list[str]) -> set[str]:
     found = set()
     for d in decorators:
-        text = ast.get_source_segment(src, d) or ""
-        found |= set(re.findall(r"mark\.(\w+)", text))
+        found |= set(re.findall(r"mark\.(\w+)", _segment(lines, d)))
     return found
 
 
-def _module_marks(tree: ast.Module, src: str) -> set[str]:
+def _module_marks(tree: ast.Module, lines: list[str]) -> set[str]:
     for node in tree.body:
         if isinstance(node, ast.Assign) and any(
             isinstance(t, ast.Name) and t.id == "pytestmark" for t in node.targets
         ):
-            return set(re.findall(r"mark\.(\w+)", ast.get_source_segment(src, node) or ""))
+            return set(re.findall(r"mark\.(\w+)", _segment(lines, node)))
     return set()
 
 
 def _timed_tests_without_the_marker(path: Path) -> list[str]:
     src = path.read_text(encoding="utf-8")
     tree = ast.parse(src)
-    module = _module_marks(tree, src)
+    lines = src.splitlines()
+    module = _module_marks(tree, lines)
     out = []
     for node in ast.walk(tree):
         if not isinstance(node, ast.FunctionDef) or not node.name.startswith("test"):
             continue
-        body = ast.get_source_segment(src, node) or ""
+        body = _segment(lines, node)
         compares = [  # every ordering comparison inside an assert
             c
             for a in ast.walk(node)
@@ -62,12 +67,12 @@ def _timed_tests_without_the_marker(path: Path) -> list[str]:
             and any(isinstance(op, ast.Lt | ast.LtE | ast.Gt | ast.GtE) for op in c.ops)
         ]
         bounds_a_figure = any(
-            WALL_FIGURE.search(ast.get_source_segment(src, c) or "")
+            WALL_FIGURE.search(_segment(lines, c))
             and any(isinstance(op, ast.Lt | ast.LtE) for op in c.ops)
             for c in compares
         )
         asserts_time = (CLOCK.search(body) and compares) or bounds_a_figure
-        if asserts_time and "timing" not in module | _marks(node.decorator_list, src):
+        if asserts_time and "timing" not in module | _marks(node.decorator_list, lines):
             out.append(f"{path.relative_to(TESTS)}::{node.name}")
     return out
 

@@ -99,6 +99,7 @@ def _flight(dyn, q0, w0, current, T=2.0):
     return sol.t, sol.y.T, tau
 
 
+@pytest.mark.slow
 def test_a_constant_current_carries_the_whole_motion_along():
     """Galilean invariance of the full model (rotating vehicle, moving arm, gravity and
     buoyancy): the flight in a current is the still-water flight carried by ``v_c t``."""
@@ -122,6 +123,7 @@ def test_a_constant_current_carries_the_whole_motion_along():
     assert np.abs(moving[-1, :3] - still[-1, :3]).max() > 0.1
 
 
+@pytest.mark.slow
 def test_energy_balance_in_the_water_frame():
     """``d/dt (1/2 w_r^T M w_r) = w_r^T (tau - G - D(w_r) w_r)`` with ``w_r`` relative to
     the water: the kinetic energy seen from the water changes by the work of the torques,
@@ -216,6 +218,7 @@ def _link_frames(robot: models.Robot, q: np.ndarray) -> list[tuple[np.ndarray, n
     return out
 
 
+@pytest.mark.slow
 def test_station_keeping_link_by_link(paper_robot):
     """Each link alone in the current (vehicle's hydrodynamics off): the generalised force
     to hold station is the link's strip drag in a uniform flow, ``1/2 rho C_n 2R L |v_n|

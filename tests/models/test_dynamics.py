@@ -54,6 +54,7 @@ def _rk4(dyn, q, w, tau, dt):
     )
 
 
+@pytest.mark.slow
 def test_energy_conserved_without_drag_and_restoring(paper_robot):
     dyn = models.Dynamics(paper_robot, drag=False, restoring=False)
     rng = np.random.default_rng(3)
@@ -69,6 +70,7 @@ def test_energy_conserved_without_drag_and_restoring(paper_robot):
     assert drift < TOL["energy_drift"]
 
 
+@pytest.mark.slow
 def test_energy_only_decreases_with_drag(paper_robot):
     dyn = models.Dynamics(paper_robot, drag=True, restoring=False)
     rng = np.random.default_rng(4)
@@ -186,6 +188,7 @@ def _pinocchio_state(q):
     return np.concatenate([q[:3], quat, q[6:]])
 
 
+@pytest.mark.slow
 def test_rigid_body_part_matches_pinocchio(paper_robot):
     pin = pytest.importorskip("pinocchio")
     model = pin.buildModelFromXML(paper_robot.to_urdf(), pin.JointModelFreeFlyer())
@@ -227,6 +230,7 @@ def test_gravity_matches_pinocchio_without_buoyancy(paper_robot):
         np.testing.assert_allclose(dyn.restoring(q), g_pin, atol=TOL["pinocchio"])
 
 
+@pytest.mark.slow
 def test_added_mass_enters_mass_matrix(paper_robot):
     with_am = models.Dynamics(paper_robot).mass_matrix(paper_robot.home_q)
     without = models.Dynamics(paper_robot, added_mass=False).mass_matrix(paper_robot.home_q)
@@ -249,6 +253,7 @@ def test_numpy_methods_validate_inputs(paper_dyn):
         paper_dyn.bias(np.full(9, np.nan), np.zeros(9))
 
 
+@pytest.mark.slow
 def test_shared_dynamics_is_one_object_per_description(paper_robot):
     """``planner.plan`` without ``dynamics`` re-uses one build per robot description (any
     number changed, limits included, is another description); the cache is bounded."""

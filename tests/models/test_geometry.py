@@ -31,6 +31,7 @@ def _ellipsoid_surface(a: np.ndarray, n_th: int = 801, n_ph: int = 1601) -> np.n
 
 
 @pytest.mark.parametrize("a", [(1.0, 0.5, 0.5), (0.315, 0.315, 0.305), (2.0, 1.0, 0.3)])
+@pytest.mark.slow
 def test_point_to_ellipsoid_distance_matches_brute_force(a):
     a = np.array(a)
     p = ca.SX.sym("p", 3)
@@ -93,6 +94,7 @@ def _link_ends(robot, dyn, q):
     return [(pts[1 + i], pts[2 + i]) for i in range(robot.n_joints)]
 
 
+@pytest.mark.slow
 def test_link_against_link_and_sphere_rows_match_brute_force(paper_robot, paper_dyn):
     cm = CollisionModel(paper_robot, samples=41)
     rng = np.random.default_rng(4)
@@ -118,6 +120,7 @@ def test_link_against_link_and_sphere_rows_match_brute_force(paper_robot, paper_
         assert abs(d[k] - exact) < 1e-6
 
 
+@pytest.mark.slow
 def test_link_against_hull_rows_match_brute_force(paper_robot, paper_dyn):
     cm = CollisionModel(paper_robot, samples=41)
     env = cm.layout.encode(None, 0.0)
@@ -144,6 +147,7 @@ def test_link_against_hull_rows_match_brute_force(paper_robot, paper_dyn):
             assert np.all(got[inside] < 0)
 
 
+@pytest.mark.slow
 def test_seabed_rows_are_the_support_distances(paper_robot, paper_dyn):
     cm = CollisionModel(paper_robot)
     q = paper_robot.home_q.copy()
@@ -163,6 +167,7 @@ def test_seabed_rows_are_the_support_distances(paper_robot, paper_dyn):
     np.testing.assert_allclose(cm.clearance(q, env2, fine=False), d, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_box_gap_is_a_lower_bound_and_exact_on_a_face(paper_robot):
     cm = CollisionModel(paper_robot)
     q = paper_robot.home_q.copy()

@@ -73,6 +73,7 @@ def test_bandwidth_ratio_scales_the_subsystems(analyses):
     assert np.prod(analyses["paper"].weights[:6]) ** (1 / 6) == pytest.approx(10.0)
 
 
+@pytest.mark.slow
 def test_udmp_reports_its_weights_and_keeps_the_former_ones_as_an_option(paper_robot, paper_dyn):
     task = {"name": "square", "params": {"ramp": True}}
     new = planner.plan(

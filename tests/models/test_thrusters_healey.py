@@ -156,6 +156,7 @@ def test_drive_limits_bound_current_and_voltage():
 # Speed limit (ThrusterParams.thrust_limits): delivered thrust never beyond the limits
 # ---------------------------------------------------------------------------------------
 @pytest.mark.parametrize("name", PRESETS)
+@pytest.mark.slow
 def test_speed_limit_keeps_delivered_thrust_inside_limits(name):
     p0 = ThrusterParams.preset(name)
     lo, hi = -0.7 * p0.max_thrust, 0.4 * p0.max_thrust  # asymmetric, inside the rating

@@ -17,6 +17,8 @@ from planner.batch import fault_pairs
 from planner.batch.progress import Progress
 from planner.cli import batch as batch_cli
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 # A short square (8 harmonics, 0.1 s grid): ~0.1-0.3 s per plan.
 SHORT_SQUARE = {"name": "square", "params": {"harmonics": 8, "dt": 0.1}}
 

@@ -34,6 +34,7 @@ def test_hermite_midpoints_are_exact_for_a_cubic():
     np.testing.assert_allclose(hermite_midpoints(t, x(t), x_dot(t)), x(mid), atol=1e-12)
 
 
+@pytest.mark.slow
 def test_a_plan_reports_the_task_error_at_its_interval_midpoints(paper_robot, paper_dyn):
     task = planner.load_task("circle", diameter=0.6, period=4.0, ramp=True)
     plan = planner.plan(paper_robot, task, method="pseudoinverse")

@@ -15,6 +15,8 @@ from planner.methods.catch_up import catch_up_time
 from planner.methods.context import Deadline, PlanningContext
 from planner.requests.environment import Environment
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 
 def test_catch_up_time_is_the_bang_bang_time_of_a_point_mass(paper_robot, paper_dyn):
     """Along body x at the home pose: a = sum |e_i . x| F_i / M_xx, and the bang-bang

@@ -34,6 +34,7 @@ def test_pseudoinverse_identities(paper_robot, paper_dyn):
     assert np.all(np.isfinite(Jw))
 
 
+@pytest.mark.slow
 def test_plans_track_the_square(square_plans):
     pi, udmp = square_plans["pseudoinverse"], square_plans["udmp-closed-form"]
     # The pseudoinverse follows its own path, the raw square's corners with parabolic
@@ -56,6 +57,7 @@ def test_plans_track_the_square(square_plans):
         np.testing.assert_allclose(p.ee_ref[0], p.ee[0], atol=1e-9)  # anchored at the start
 
 
+@pytest.mark.slow
 def test_line_tracked_and_drag_gradient_reduces_drag(paper_robot, paper_dyn):
     pi = planner.plan(paper_robot, "line", method="pseudoinverse", dynamics=paper_dyn)
     dm = planner.plan(
@@ -167,6 +169,7 @@ def test_cli_plan(tmp_path, capsys):
     assert "T9" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_udmp_nlp_through_plan(paper_robot, paper_dyn, tmp_path):
     """``planner.plan(method="udmp-nlp")`` returns a feasible Plan (small N for CI)."""
     task = {"name": "square", "params": {"ramp": True}}

@@ -30,6 +30,8 @@ from conftest import at_home_depth
 import models
 import planner
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 DATA = Path(__file__).resolve().parents[1] / "data" / "closed_form_reference.npz"
 #: Largest difference to the frozen plans, relative to each array's peak (at least 1).
 TOL = {"frozen_plan": 1e-9}

@@ -13,6 +13,8 @@ from models.errors import InvalidRequestError, UnknownNameError
 from planner.cli import compare as compare_cli
 from planner.comparison import list_scenarios, load_scenario, parse_table, run_comparison
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 SHORT = """
 description = "short test scenario: 1 m line in 3 s, one fault"
 robot = "paper-uvms"

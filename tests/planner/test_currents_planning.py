@@ -16,6 +16,8 @@ from planner.requests import Environment
 from service.check import check_reference
 from service.processor import RequestProcessor
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 FAULTS = [("T1", 6.0), ("T5", 6.0)]
 RAMPED = {"name": "square", "params": {"ramp": True}}
 #: The NLP grid of tests whose subject is not the grid (the default follows the task).

@@ -10,6 +10,8 @@ from planner.comparison import list_scenarios, load_scenario, run_comparison
 from planner.comparison.report import TABLE_COLUMNS
 from planner.comparison.scenarios import scenario_text
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 CROSS = [0.0, 0.3, 0.0]
 
 

@@ -14,6 +14,8 @@ from models.errors import InvalidRequestError
 from planner.simulation import ClosedLoop, simulate
 from planner.simulation.currents import GaussMarkov, TrueCurrent
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 LINE = {"name": "line", "params": {"length": 1.0, "duration": 6.0}}
 CROSS = np.array([0.0, 0.3, 0.0])
 TRACK_TOL_IDEAL = 2.5e-3  # [m or rad], max |q - q_ref| (as tests/test_simulate.py)

@@ -28,6 +28,8 @@ import models
 from planner.compiled import COMPILER
 from problems.trajectory.compile import compiler_available
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data" / "still_water_reference.npz"
 PAPER = models.load_robot("paper-uvms")

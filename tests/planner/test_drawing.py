@@ -150,6 +150,7 @@ def test_frame_times(paper_robot, paper_dyn):
         frame_times(plan, fps=0.0)
 
 
+@pytest.mark.slow
 def test_show_writes_png_of_instants(plan_file, tmp_path, capsys):
     out = tmp_path / "instants.png"
     assert main(["show", str(plan_file), "--out", str(out), "--times", "0,1.2,2"]) == 0
@@ -173,6 +174,7 @@ def test_show_refuses_times_outside_the_plan(plan_file, tmp_path, capsys, times)
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_show_writes_gif_frames(plan_file, tmp_path):
     from PIL import Image
 
@@ -197,6 +199,7 @@ def test_show_mp4_without_ffmpeg_names_gif(plan_file, tmp_path, monkeypatch, cap
     assert "cannot be drawn on robot 'odin'" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_draw_instants_and_strip_report_panels(paper_robot, paper_dyn, tmp_path):
     plan = sweep_plan(paper_robot, paper_dyn)
     panels = draw_instants(paper_robot, plan, tmp_path / "a.svg", n=2)

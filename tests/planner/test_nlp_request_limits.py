@@ -8,6 +8,8 @@ import pytest
 import planner
 from models.errors import PlanningTimeout, SolverError
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 LINE = {"name": "line"}
 
 

@@ -11,6 +11,8 @@ import planner
 from planner.comparison import load_scenario, run_comparison
 from problems.allocation.closed_form import weighted_pseudoinverse
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 HORIZONTAL = ["T5", "T6", "T7", "T8"]
 
 

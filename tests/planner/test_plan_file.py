@@ -145,6 +145,7 @@ def _corruptions(original: bytes) -> dict[str, bytes]:
     return out
 
 
+@pytest.mark.slow
 def test_corrupted_plan_files_raise_only_plan_file_errors(tmp_path: Path) -> None:
     plan = _plan()
     path = tmp_path / "good.npz"

@@ -19,6 +19,8 @@ from models.errors import InvalidRequestError, PlanFileError, SolverError
 from planner.methods._nlp_replan import HORIZON_CLASSES, horizon_intervals
 from planner.simulation.references import interp_columns
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 TASK = {"name": "square", "params": {"ramp": True}}
 FAULTS = [("T1", 6.0), ("T5", 6.0)]
 T_NOW = 6.2

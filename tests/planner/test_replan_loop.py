@@ -18,6 +18,8 @@ from models.errors import InvalidRequestError
 from planner.simulation import ReplanPolicy, simulate
 from planner.simulation.references import interp_columns
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 TASK = {"name": "line", "params": {"length": 1.0, "duration": 6.0}}
 FAULTS = [("T1", 2.0), ("T5", 2.0)]
 CONTROL_DT = 0.01

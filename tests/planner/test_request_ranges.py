@@ -118,6 +118,7 @@ def test_a_short_first_segment_keeps_the_whole_path():
     assert task.position(np.array([0.5]))[0, 0] > 1.0  # past the first waypoint early on
 
 
+@pytest.mark.slow
 def test_a_diverging_plan_is_a_solver_error_not_an_ok_reply():
     """The closed-form IK with a 1 s step on a 2 s circle diverges (it was "ok" with NaN).
 

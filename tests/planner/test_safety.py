@@ -17,6 +17,8 @@ import pytest
 import planner
 from models.errors import InfeasibleProblemError, SolverError
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 SQUARE = {"name": "square", "params": {"ramp": True}}
 FAULTS = [("T1", 6.0), ("T5", 6.0)]
 TOL = {

@@ -34,6 +34,7 @@ def test_plan_is_feasible(line_plan):
     assert line_plan.metrics["thrust_peak_ratio_max"] < 1.0
 
 
+@pytest.mark.slow
 def test_tracks_feasible_plan_ideal_thrusters(paper_robot, line_plan):
     ro = simulate(paper_robot, line_plan, thrusters="ideal")
     err = np.abs(ro.q - ro.q_ref).max()
@@ -43,6 +44,7 @@ def test_tracks_feasible_plan_ideal_thrusters(paper_robot, line_plan):
     assert ro.metrics["time_at_saturation_total"] == 0.0
 
 
+@pytest.mark.slow
 def test_tracks_feasible_plan_healey(paper_robot, line_plan):
     ro = simulate(paper_robot, line_plan, thrusters="healey")
     assert np.abs(ro.q - ro.q_ref).max() < TRACK_TOL_HEALEY
@@ -78,6 +80,7 @@ def test_energy_conserved_without_drag_restoring_thrust(paper_robot):
     assert np.linalg.norm(x[:nd] - q) > 0.1
 
 
+@pytest.mark.slow
 def test_failed_actuator_delivers_zero(paper_robot, faulted_plan):
     # 6.0 s from the plan, plus one fault time off the control grid.
     faults = [(0, 6.0), (4, 6.0), (7, 6.503)]
@@ -93,6 +96,7 @@ def test_failed_actuator_delivers_zero(paper_robot, faulted_plan):
     assert ro.metrics["failed_delivered_max"] == 0.0
 
 
+@pytest.mark.slow
 def test_allocation_inside_bounds(paper_robot, faulted_plan):
     ro = simulate(paper_robot, faulted_plan, duration=8.0, noise="paper", model_error=0.1)
     lim = paper_robot.actuator_limits
@@ -111,6 +115,7 @@ def test_allocation_inside_bounds(paper_robot, faulted_plan):
 DELIVERED_OVER_LIMIT = 1e-3  # relative
 
 
+@pytest.mark.slow
 def test_delivered_thrust_never_beyond_limits(paper_robot, faulted_plan):
     ro = simulate(paper_robot, faulted_plan, noise="paper", model_error=0.1)
     lo, hi = paper_robot.actuator_limits[:, 0], paper_robot.actuator_limits[:, 1]
@@ -155,6 +160,7 @@ def test_delivered_at_limit_counted_per_actuator():
     assert m["delivered_at_limit_count_total"] == 2
 
 
+@pytest.mark.slow
 def test_seed_reproducible(paper_robot, line_plan):
     kw = dict(noise="paper", model_error=0.1, duration=2.0)
     a = simulate(paper_robot, line_plan, seed=0, **kw)
@@ -234,6 +240,7 @@ def test_saturation_terms_match_finite_differences(paper_robot):
     assert np.allclose(gam.ravel(), gam_fd, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_saturation_tracks_feasible_plan_ideal_thrusters(paper_robot, line_plan):
     ro = simulate(paper_robot, line_plan, thrusters="ideal", controller="saturation")
     assert ro.settings["controller"] == "saturation"
@@ -255,6 +262,7 @@ def test_a_rollout_runs_faster_than_real_time(paper_robot, line_plan, controller
     assert ro.metrics["wall_time_ratio"] < 1.0
 
 
+@pytest.mark.slow
 def test_saturation_stays_inside_limits_on_demanding_plan(paper_robot, demanding_line_plan):
     from problems.allocation.closed_form import allocate_closed_form
 
@@ -278,6 +286,7 @@ def test_saturation_stays_inside_limits_on_demanding_plan(paper_robot, demanding
     assert np.abs(sat.q - sat.q_ref).max() > np.abs(ct.q - ct.q_ref).max()
 
 
+@pytest.mark.slow
 def test_saturation_weights_reduce_time_at_saturation(paper_robot, faulted_plan):
     kw = dict(thrusters="ideal", duration=8.0, controller="saturation")
     off = simulate(paper_robot, faulted_plan, gains={"k_sat": 0.0}, **kw)
@@ -292,6 +301,7 @@ def test_saturation_weights_reduce_time_at_saturation(paper_robot, faulted_plan)
         assert ro.metrics["command_outside_bounds"] == 0.0
 
 
+@pytest.mark.slow
 def test_saturation_failed_actuators_get_zero_command(paper_robot, faulted_plan):
     faults = [(0, 6.0), (4, 6.0), (7, 6.503)]
     ro = simulate(paper_robot, faulted_plan, faults=faults, duration=7.5, controller="saturation")
@@ -332,6 +342,7 @@ def test_saturation_gains_validated(paper_robot, line_plan):
     assert np.allclose(roots, -1.5, atol=1e-4)  # triple pole at -omega_n
 
 
+@pytest.mark.slow
 def test_cli_simulate_saturation(paper_robot, line_plan, tmp_path, capsys):
     import json
 

@@ -79,6 +79,7 @@ def test_a_replan_from_a_state_inside_an_obstacle_is_refused(paper_robot, paper_
     assert e.value.field == "environment"
 
 
+@pytest.mark.slow
 def test_the_nlp_moves_out_of_a_clearance_it_starts_inside(paper_robot, paper_dyn):
     """2 cm inside a 5 cm clearance at the start: the plan holds the start value there,
     never falls below the eased bound, and has the clearance back within the profile's
@@ -114,6 +115,7 @@ def test_the_nlp_moves_out_of_a_clearance_it_starts_inside(paper_robot, paper_dy
     assert np.max(np.linalg.norm(p.ee - p.ee_ref, axis=1)) <= 1.5e-3  # still on the task
 
 
+@pytest.mark.slow
 def test_a_replan_from_a_state_that_drifted_inside_a_clearance_moves_out(paper_robot, paper_dyn):
     """The pilot's case: mid-task the measured vehicle is 2 cm short of an obstacle's 5 cm
     clearance (it drifted); the re-plan from that state regains the clearance instead of

@@ -76,6 +76,7 @@ def test_task_tolerance_has_a_range(value):
     assert "out of range" in str(err.value) or "finite" in str(err.value)
 
 
+@pytest.mark.slow
 def test_an_nlp_plan_that_cannot_catch_up_within_its_horizon_is_not_ok():
     """A 2 s square at 3 m/s from rest: catching up takes the vehicle 8.1 s, so the band
     is relaxed over the whole plan and it ends 9 cm off the task (it used to be "ok")."""

@@ -170,6 +170,7 @@ def test_square_truncated_series_vs_piecewise_definition():
     )
 
 
+@pytest.mark.slow
 def test_square_speed_and_start_velocity():
     task = load_task("square")
     t = np.linspace(0.0, 10.0, 100001)
@@ -237,6 +238,7 @@ def test_corner_blends_keep_the_tasks_clock(ramp):
 # --------------------------------------------------------------------------- the others
 
 
+@pytest.mark.slow
 def test_circle_geometry():
     task = load_task("circle")
     t = np.linspace(0.0, 20.0, 2001)

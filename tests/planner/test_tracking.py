@@ -65,6 +65,7 @@ def test_a_replayed_plan_has_no_own_error_and_its_known_path_error(paper_robot, 
     assert replay["task_error_rms"] == pytest.approx(pl.metrics["ee_error_rms"], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_closed_loop_errors_obey_the_triangle_inequality(paper_robot, paper_dyn):
     """Flown without noise or model error on ideal thrusters that never saturate, the own
     error is small, and the flight's distance to the path differs from the plan's by at

@@ -47,6 +47,7 @@ def _matrices(rng: np.random.Generator, m: int, p: int, count: int):
 
 
 @pytest.mark.parametrize("shape", [(3, 9), (6, 8), (9, 11)])
+@pytest.mark.slow
 def test_jacobi_pseudoinverse_matches_numpy_svd(shape):
     """Truncated (damping 0) and damped, with numpy's rank cut-off, to rounding."""
     rng = np.random.default_rng(1)
@@ -72,6 +73,7 @@ def test_rank_deficient_truncation_gives_no_force_along_missing_directions():
     assert np.all(X[:, 0] == 0.0)
 
 
+@pytest.mark.slow
 def test_structural_zeros_skip_rotations_but_not_accuracy():
     """A block-diagonal allocation matrix (thrusters, joint motors) rotates within blocks."""
     rng = np.random.default_rng(2)

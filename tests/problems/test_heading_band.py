@@ -15,6 +15,8 @@ from problems.trajectory.bounds import (
     heading_band,
 )
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 BAND = math.radians(45.0)
 LINE = {"name": "line", "params": {"length": 1.0, "duration": 6.0}}
 

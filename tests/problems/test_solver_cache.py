@@ -18,6 +18,8 @@ import pytest
 from models.errors import InvalidRequestError
 from problems.trajectory.cache import DEFAULT_MAX_MB, MAX_MB_ENV_VAR, SolverCache
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 KB = 1024
 
 

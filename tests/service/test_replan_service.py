@@ -22,6 +22,8 @@ from service import PlannerClient
 from service.cli import add_request_arguments, run_request
 from service.plan_store import PlanStore, StoredPlan, replan_source
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 ROBOT = "paper-uvms"
 TASK = {"name": "square", "params": {"ramp": True}}
 FAULTS = [("T1", 6.0), ("T5", 6.0)]

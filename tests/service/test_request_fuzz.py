@@ -18,6 +18,7 @@ import math
 import os
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from request_strategies import MAX_INTERVALS, model_values, plan_request
@@ -25,6 +26,8 @@ from request_strategies import MAX_INTERVALS, model_values, plan_request
 from models.errors import InvalidRequestError
 from planner.requests import NLPMethodOptions, PlanRequest
 from service.processor import RequestProcessor
+
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
 
 EXAMPLES = int(os.environ.get("UVMS_PLANNER_FUZZ_EXAMPLES", "2500"))
 FUZZ = settings(

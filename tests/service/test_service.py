@@ -40,6 +40,8 @@ from service import PlannerClient, PlannerServer, RequestProcessor, wire
 from service.cli import add_request_arguments, run_request
 from service.errors import NoReplyError, ServiceBusyError, ServiceError, ServiceUnreachableError
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 ROBOT, TASK = "paper-uvms", "square"
 #: A pool that starts in milliseconds, for tests of the transport (auth, ACL, TLS).
 LIGHT = {"executor": "thread", "warm": False}

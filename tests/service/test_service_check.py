@@ -146,6 +146,7 @@ def test_bad_references_are_refused(paper_robot, paper_dyn, change, field):
 
 # ------------------------------------------------- the reference against itself and the robot
 @pytest.mark.parametrize("method", ["pseudoinverse", "udmp-closed-form", "udmp-nlp"])
+@pytest.mark.slow
 def test_the_planners_own_references_are_consistent(paper_robot, paper_dyn, method):
     import planner
 

@@ -40,6 +40,7 @@ def forger(genuine):
         queryable.undeclare()
 
 
+@pytest.mark.slow
 def test_replies_from_two_repliers_are_an_error_naming_both(genuine, forger):
     server, endpoint = genuine
     service_id = str(server.session.zid())

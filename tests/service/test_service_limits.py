@@ -23,6 +23,8 @@ from service import PlannerClient, RequestProcessor
 from service.redact import REQUEST_FIELDS, public_message
 from service.zconfig import MESSAGE_SIZE_KEY, server_config
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 #: The request of the issue: within every documented limit, 400,001 integration steps
 #: (84.6 s before the deadline was checked in the loop; ~7 s with the compiled closed forms).
 ISSUE_REQUEST = _req(task={"name": TASK, "params": {"dt": 1e-4}}, allowed_planning_time=5)

@@ -18,6 +18,8 @@ from test_service import ROBOT, TASK, _req, assert_same_plan, running_server, se
 import planner
 from service import PlannerClient
 
+pytestmark = pytest.mark.slow  # builds, solves or serves: see the README's lanes
+
 #: A closed-form plan the cost model accepts (>= 3.2 s estimated) that runs ~7 s here
 #: (1e5 intervals: compiled resolution ~1 s, then the collision check of 1e5 postures).
 SLOW = _req(task={"name": TASK, "params": {"dt": 1e-4}}, allowed_planning_time=60.0)

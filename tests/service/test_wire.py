@@ -540,12 +540,14 @@ def _decode_everything(payload: bytes) -> None:
 
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.binary(max_size=300))
+@pytest.mark.slow
 def test_fuzz_decoder_on_random_bytes(payload):
     _decode_everything(payload)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated_request())
+@pytest.mark.slow
 def test_fuzz_decoder_on_mutated_requests(obj):
     payload = json.dumps(obj, allow_nan=True).encode()
     _decode_everything(payload)
@@ -608,6 +610,7 @@ CHECK_PATHS = [
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
+@pytest.mark.slow
 def test_fuzz_check_decoder_on_mutated_requests(data):
     obj = _check_request()
     assert schema_errors("check-request", obj) == []
