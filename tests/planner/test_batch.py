@@ -226,6 +226,44 @@ def test_dead_dask_worker_is_recorded_and_the_rest_complete(tmp_path: Path) -> N
     assert [recs[f"ok-{i}"].status for i in range(3)] == ["ok"] * 3
 
 
+def test_a_dask_cluster_that_loses_every_worker_for_good_ends_the_batch(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # it used to wait for ever: Dask closes a nanny for good when its restarted worker has
+    # not registered within the lost-worker timeout (on a loaded machine a worker that
+    # imports the planner takes longer than Dask's 15 s); here 0.1 s, so the one nanny is
+    # closed after the crash and no worker is left
+    from planner.batch import dask_cluster
+    from planner.batch.dask_cluster import run_dask
+
+    monkeypatch.setattr(dask_cluster, "LOCAL_RESTART_TIMEOUT", "0.1s")
+
+    requests = [
+        {"id": "crash", "robot": "paper-uvms", "task": SHORT_SQUARE, "method": "pseudoinverse"},
+        {"id": "after", "robot": "paper-uvms", "task": SHORT_SQUARE, "method": "pseudoinverse"},
+    ]
+    jobs = batch.jobs_from_requests(requests)
+    done: dict[str, dict] = {}
+    import threading
+
+    run = threading.Thread(
+        target=run_dask,
+        args=(jobs, "local:1", crash_on_marker),
+        kwargs={
+            "on_done": lambda job, outcome, wall: done.setdefault(job.id, outcome),
+            "no_worker_timeout": 3.0,
+        },
+        daemon=True,
+    )
+    run.start()
+    run.join(timeout=120.0)  # 20-30 s here; the old code never returned
+    assert not run.is_alive(), "the batch waits for a cluster without workers"
+    assert set(done) == {"crash", "after"}
+    for outcome in done.values():
+        assert outcome["status"] == "failed" and outcome["error"]["code"] == "worker_died"
+    assert any("no worker for 3 s" in o["error"]["message"] for o in done.values())
+
+
 def test_resume_completes_only_what_is_missing(tmp_path: Path) -> None:
     requests = [
         {
