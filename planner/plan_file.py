@@ -5,14 +5,19 @@ arrays ``t, q, w, w_dot, F, ee, ee_ref`` (and optionally ``ee_raw``) and a 0-d u
 string ``meta`` holding JSON. :func:`read_plan_file` reads it without trusting it:
 
 * only the expected members, stored or deflated, unencrypted, each at most
-  :data:`MAX_MEMBER_BYTES` uncompressed (a zip bomb or a header claiming a huge shape is
-  refused before anything is allocated);
-* each ``.npy`` header is parsed and checked against the member's size before the data
-  are read; arrays must be float64 (no int8, complex or object arrays; nothing is
-  unpickled), ``meta`` a unicode string;
-* the arrays must be finite, of consistent shapes (``q, w, w_dot`` (N+1, 6+n), ``F``
-  (N, p), ``ee, ee_ref`` (N+1, 3)), with ``t`` strictly increasing; ``meta`` a JSON
-  object of this format version with fields of the right types.
+  :data:`MAX_MEMBER_BYTES` uncompressed;
+* **headers first**: every member's ``.npy`` header is decompressed alone (a few hundred
+  bytes) and checked before any member's data are: float64 arrays (no int8, complex or
+  object arrays; nothing is unpickled), ``meta`` a unicode string; the shape the header
+  declares must need exactly the member's declared size, the shapes must agree with each
+  other (``q, w, w_dot`` (N+1, 6+n), ``F`` (N, p), ``ee, ee_ref`` (N+1, 3)), and a member
+  that inflates more than :data:`MAX_INFLATION` times beyond :data:`INFLATION_FLOOR`
+  bytes is refused (a zip bomb: plan data are float64 noise that deflate barely shrinks).
+  A 1.05 MB file whose ``q.npy`` claims 1 GiB of zeros used to cost 15 s and 2.2 GB
+  before its shape was refused; it is now refused at its header;
+* the data are then read into an array of the declared size, never more;
+* the arrays must be finite, with ``t`` strictly increasing; ``meta`` a JSON object of
+  this format version with fields of the right types.
 
 Whatever fails (truncation, bit flips, a wrong dtype, bad JSON) raises
 :class:`~models.errors.PlanFileError` whose message starts with the file name and whose
@@ -29,13 +34,22 @@ import os
 import tokenize
 import zipfile
 import zlib
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from models.errors import PlanFileError
 
-__all__ = ["ARRAYS", "MAX_MEMBER_BYTES", "OPTIONAL_ARRAYS", "PLAN_FORMAT", "read_plan_file"]
+__all__ = [
+    "ARRAYS",
+    "INFLATION_FLOOR",
+    "MAX_INFLATION",
+    "MAX_MEMBER_BYTES",
+    "OPTIONAL_ARRAYS",
+    "PLAN_FORMAT",
+    "read_plan_file",
+]
 
 PLAN_FORMAT = "uvms-planner/plan/1"
 #: Arrays every plan file holds.
@@ -44,6 +58,17 @@ ARRAYS = ("t", "q", "w", "w_dot", "F", "ee", "ee_ref")
 OPTIONAL_ARRAYS = ("ee_raw",)
 #: Largest uncompressed member [bytes] (1 GiB: 10^5 nodes x 64 columns is 51 MB).
 MAX_MEMBER_BYTES = 1 << 30
+#: Largest ratio of a member's uncompressed to compressed size. ``Plan.save`` deflates
+#: float64 trajectories, whose mantissas barely compress (measured: ``q, w, w_dot, F``
+#: 1.0-1.6, ``t`` 2-4, the task references up to 6, the JSON ``meta`` 6-8); a member of
+#: exact zeros deflates ~1000x.
+MAX_INFLATION = 64
+#: Members up to this many bytes uncompressed are not held to :data:`MAX_INFLATION`
+#: (16 MiB: 2e5 nodes of 9 coordinates; an all-zero ``w_dot`` of a short plan at rest
+#: costs nothing to read).
+INFLATION_FLOOR = 16 << 20
+#: Largest ``.npy`` header [bytes] (numpy writes 128; version 2 allows 4 GiB of it).
+_MAX_HEADER = 1 << 16
 
 # What reading a corrupt archive or .npy header can raise (zipfile, zlib, numpy's header
 # parser, which tokenises and literal_evals the header text).
@@ -74,21 +99,47 @@ def _fail(path: str, field: str, message: str) -> PlanFileError:
     return PlanFileError(f"{path}: {field}: {message}", field=field)
 
 
-def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: str, name: str) -> np.ndarray:
-    """One ``.npy`` member, its header checked against its size before the data are read."""
+@dataclass(frozen=True)
+class _Header:
+    """A member's ``.npy`` header, read before its data."""
+
+    info: zipfile.ZipInfo
+    shape: tuple[int, ...]
+    fortran: bool
+    dtype: np.dtype
+    offset: int  # bytes of magic and header before the data
+
+
+def _read_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: str, name: str) -> _Header:
+    """The ``.npy`` header of one member (only its first bytes are decompressed), checked
+    against the member's declared size."""
     if info.flag_bits & 0x1:
         raise _fail(path, name, "the member is encrypted")
     if info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
         raise _fail(path, name, f"unsupported compression method {info.compress_type}")
     if info.file_size > MAX_MEMBER_BYTES:
         raise _fail(path, name, f"{info.file_size} bytes uncompressed; at most {MAX_MEMBER_BYTES}")
+    ratio = info.file_size / max(1, info.compress_size)
+    if info.file_size > INFLATION_FLOOR and ratio > MAX_INFLATION:
+        raise _fail(
+            path,
+            name,
+            f"{info.compress_size} bytes inflate to {info.file_size} ({ratio:.0f}x; at most "
+            f"{MAX_INFLATION}x above {INFLATION_FLOOR} bytes): not a plan's data (a zip bomb?)",
+        )
     try:
         with zf.open(info) as fh:
-            raw = fh.read(MAX_MEMBER_BYTES + 1)
-        buf = io.BytesIO(raw)
-        version = np.lib.format.read_magic(buf)
-        if version not in _HEADER_READERS:
-            raise _fail(path, name, f"unsupported .npy format version {version}")
+            head = fh.read(12)
+            buf = io.BytesIO(head)
+            version = np.lib.format.read_magic(buf)
+            if version not in _HEADER_READERS:
+                raise _fail(path, name, f"unsupported .npy format version {version}")
+            size = int.from_bytes(head[8:10] if version == (1, 0) else head[8:12], "little")
+            if size > _MAX_HEADER:
+                raise _fail(path, name, f"a {size}-byte .npy header; at most {_MAX_HEADER}")
+            prefix = 10 if version == (1, 0) else 12
+            buf = io.BytesIO(head + fh.read(prefix + size - len(head)))
+        np.lib.format.read_magic(buf)
         shape, fortran, dtype = _HEADER_READERS[version](buf)
     except PlanFileError:
         raise
@@ -97,18 +148,40 @@ def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: str, name: st
     expected = "a 0-d unicode string" if name == "meta" else "float64"
     if (name == "meta") != (dtype.kind == "U") or (name != "meta" and dtype != np.float64):
         raise _fail(path, name, f"dtype {dtype.str!r}; {expected} required")
-    count = math.prod(shape)
     offset = buf.tell()
-    if count * dtype.itemsize != len(raw) - offset:
+    need = math.prod(shape) * dtype.itemsize
+    if need != info.file_size - offset:
         raise _fail(
             path,
             name,
-            f"header shape {list(shape)} needs {count * dtype.itemsize} bytes of data; the "
-            f"member holds {len(raw) - offset}",
+            f"header shape {list(shape)} needs {need} bytes of data; the member holds "
+            f"{info.file_size - offset}",
         )
-    arr = np.frombuffer(raw, dtype=dtype, count=count, offset=offset)
-    arr = arr.reshape(shape, order="F" if fortran else "C")
-    return arr if name == "meta" else arr.astype(np.float64)  # native byte order, a copy
+    return _Header(info, tuple(shape), bool(fortran), dtype, offset)
+
+
+def _read_data(zf: zipfile.ZipFile, header: _Header, path: str, name: str) -> np.ndarray:
+    """A member's data, read into an array of the size its checked header declares."""
+    count = math.prod(header.shape)
+    out = np.empty(count, dtype=header.dtype)
+    view = memoryview(out.view(np.uint8))
+    try:
+        with zf.open(header.info) as fh:
+            fh.read(header.offset)
+            got = 0
+            while got < len(view):
+                n = fh.readinto(view[got:]) if hasattr(fh, "readinto") else 0
+                if not n:
+                    break
+                got += n
+            if got != len(view) or fh.read(1):
+                raise _fail(path, name, f"{got} bytes of data; the header declares {len(view)}")
+    except PlanFileError:
+        raise
+    except _READ_ERRORS as exc:
+        raise _fail(path, name, f"unreadable ({type(exc).__name__}: {str(exc)[:120]})") from None
+    arr = out.reshape(header.shape, order="F" if header.fortran else "C")
+    return arr if name == "meta" else arr.astype(np.float64)  # native byte order
 
 
 def _read_archive(path: str) -> dict[str, np.ndarray]:
@@ -122,7 +195,7 @@ def _read_archive(path: str) -> dict[str, np.ndarray]:
             field="path",
         ) from None
     allowed = {*ARRAYS, *OPTIONAL_ARRAYS, "meta"}
-    members: dict[str, np.ndarray] = {}
+    headers: dict[str, _Header] = {}
     with zf:
         for info in zf.infolist():
             name = info.filename.removesuffix(".npy")
@@ -130,39 +203,45 @@ def _read_archive(path: str) -> dict[str, np.ndarray]:
                 raise _fail(
                     path, info.filename[:64], f"unexpected member; allowed: {sorted(allowed)}"
                 )
-            if name in members:
+            if name in headers:
                 raise _fail(path, name, "the member appears twice")
-            members[name] = _read_member(zf, info, path, name)
-    if "meta" not in members:
-        raise _fail(path, "meta", "no 'meta' entry: not a uvms-planner plan")
-    return members
+            headers[name] = _read_header(zf, info, path, name)
+        if "meta" not in headers:
+            raise _fail(path, "meta", "no 'meta' entry: not a uvms-planner plan")
+        _check_shapes(path, {k: h.shape for k, h in headers.items() if k != "meta"})
+        return {name: _read_data(zf, h, path, name) for name, h in headers.items()}
 
 
-def _check_arrays(path: str, arrays: dict[str, np.ndarray]) -> None:
-    missing = [k for k in ARRAYS if k not in arrays]
+def _check_shapes(path: str, shapes: dict[str, tuple[int, ...]]) -> None:
+    """The arrays' shapes agree (from their headers, before any data are read)."""
+    missing = [k for k in ARRAYS if k not in shapes]
     if missing:
         raise _fail(path, missing[0], f"missing arrays {missing}")
-    t = arrays["t"]
-    if t.ndim != 1 or t.size < 2:
-        raise _fail(path, "t", f"must be 1-D with at least 2 nodes, got shape {list(t.shape)}")
-    n = t.size
-    nd = arrays["q"].shape[1] if arrays["q"].ndim == 2 else -1
-    p = arrays["F"].shape[1] if arrays["F"].ndim == 2 else -1
-    shapes = {"q": (n, nd), "w": (n, nd), "w_dot": (n, nd), "F": (n - 1, p)}
-    shapes |= {k: (n, 3) for k in ("ee", "ee_ref", "ee_raw")}
-    for key, want in shapes.items():
-        if key in arrays and (arrays[key].shape != want or nd < 6 or p < 1):
+    t = shapes["t"]
+    if len(t) != 1 or t[0] < 2:
+        raise _fail(path, "t", f"must be 1-D with at least 2 nodes, got shape {list(t)}")
+    n = t[0]
+    nd = shapes["q"][1] if len(shapes["q"]) == 2 else -1
+    p = shapes["F"][1] if len(shapes["F"]) == 2 else -1
+    want = {"q": (n, nd), "w": (n, nd), "w_dot": (n, nd), "F": (n - 1, p)}
+    want |= {k: (n, 3) for k in ("ee", "ee_ref", "ee_raw")}
+    for key, expected in want.items():
+        if key in shapes and (shapes[key] != expected or nd < 6 or p < 1):
             raise _fail(
                 path,
                 key,
-                f"shape {list(arrays[key].shape)}; expected {list(want)} for {n} nodes (at "
+                f"shape {list(shapes[key])}; expected {list(expected)} for {n} nodes (at "
                 "least 6 coordinates and 1 actuator)",
             )
+
+
+def _check_values(path: str, arrays: dict[str, np.ndarray]) -> None:
+    """Finite arrays and a strictly increasing ``t``."""
     for key, arr in arrays.items():
         if key != "meta" and not np.all(np.isfinite(arr)):
             row = int(np.nonzero((~np.isfinite(arr.reshape(arr.shape[0], -1))).any(axis=1))[0][0])
             raise _fail(path, f"{key}[{row}]", "holds NaN or infinity")
-    steps = np.diff(t)
+    steps = np.diff(arrays["t"])
     if np.any(steps <= 0.0):
         k = int(np.nonzero(steps <= 0.0)[0][0])
         raise _fail(path, f"t[{k + 1}]", f"t must increase strictly (t[{k + 1}] <= t[{k}])")
@@ -227,5 +306,5 @@ def read_plan_file(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict
     text = os.fspath(path)
     members = _read_archive(text)
     meta = _read_meta(text, members.pop("meta"))
-    _check_arrays(text, members)
+    _check_values(text, members)
     return members, meta

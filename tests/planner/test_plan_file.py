@@ -197,3 +197,68 @@ def test_missing_and_unreadable_paths(tmp_path: Path) -> None:
             Plan.load(path)
         assert info.value.field == field and str(path) in str(info.value)
     assert PLAN_FORMAT == "uvms-planner/plan/1"
+
+
+def _bomb(path: Path, rows: int, compression: int = zipfile.ZIP_DEFLATED) -> None:
+    """A valid plan file whose ``q.npy`` declares ``rows`` x 9 zeros (written in chunks,
+    deflated: 1 GiB of them takes about 1 MB)."""
+    members = {k: _npy(v) for k, v in _members(_plan()).items()}
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (rows, ND)}
+    )
+    with zipfile.ZipFile(path, "w", compression) as zf:
+        for name, data in members.items():
+            if name != "q":
+                zf.writestr(f"{name}.npy", data)
+        with zf.open("q.npy", "w", force_zip64=True) as fh:
+            fh.write(header.getvalue())
+            chunk, left = bytes(1 << 22), rows * ND * 8
+            while left:
+                n = min(left, len(chunk))
+                fh.write(chunk[:n])
+                left -= n
+
+
+@pytest.mark.slow
+def test_a_zip_bomb_is_refused_at_its_header_without_inflating_it(tmp_path: Path) -> None:
+    import tracemalloc
+
+    path = tmp_path / "bomb.npz"
+    _bomb(path, rows=((1 << 30) - 4096) // (ND * 8))  # ~1 GiB of zeros in ~1 MB
+    assert path.stat().st_size < 2 << 20
+    tracemalloc.start()
+    try:
+        with pytest.raises(PlanFileError, match="zip bomb") as info:
+            Plan.load(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert info.value.field == "q"
+    assert peak < 10 << 20  # it used to inflate all of it: 2.2 GB, 15 s
+
+
+@pytest.mark.timing
+def test_a_zip_bomb_is_refused_at_once(tmp_path: Path) -> None:
+    import time
+
+    path = tmp_path / "bomb.npz"
+    _bomb(path, rows=(64 << 20) // (ND * 8))  # 64 MiB of zeros
+    t0 = time.perf_counter()
+    with pytest.raises(PlanFileError, match="zip bomb"):
+        Plan.load(path)
+    assert time.perf_counter() - t0 < 0.1
+
+
+def test_shapes_are_checked_from_the_headers_before_any_data_are_read(tmp_path: Path) -> None:
+    # q declares 1000 x the plan's nodes, stored uncompressed (no inflation to catch), and
+    # its data are damaged past the header: the shape, not the data, is what is refused
+    path = tmp_path / "rows.npz"
+    _bomb(path, rows=1000 * N, compression=zipfile.ZIP_STORED)
+    data = bytearray(path.read_bytes())
+    at = data.index(b"'shape': (10000, 9)") + 500_000
+    data[at : at + 16] = b"\xff" * 16  # breaks the member's CRC
+    path.write_bytes(bytes(data))
+    with pytest.raises(PlanFileError, match=r"shape \[10000, 9\]; expected \[10, 9\]") as info:
+        Plan.load(path)
+    assert info.value.field == "q"
