@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import json
 import sys
 import threading
 import warnings
@@ -35,6 +34,7 @@ import numpy as np
 import problems.allocation.symbolic as symbolic
 from models.dynamics import Dynamics
 from models.errors import SolverError
+from models.json_codec import canonical
 from problems.trajectory.build import code_sources
 from problems.trajectory.cache import SolverCache, default_cache
 from problems.trajectory.compile import compiler_available, load_functions, store_functions
@@ -113,7 +113,7 @@ def closed_form_functions(
     # In memory with the Dynamics object: the content key below costs a robot
     # fingerprint, a few hundred microseconds.
     config = dict(config)
-    fast = json.dumps([config, compile_code, list(sources)], sort_keys=True)
+    fast = canonical([config, compile_code, list(sources)])
     with _LOADED_LOCK:
         held = _LOADED.get(dyn, {}).get(fast)
     if held is not None:

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from models.errors import SolverError
+from models.json_codec import plain
 from planner.methods.base import MethodResult
 from planner.methods.context import PlanningContext
 from planner.metrics import hermite_midpoints, plan_metrics
@@ -80,9 +81,9 @@ def finish(ctx: PlanningContext, method: str, result: MethodResult) -> Plan:
         method=method,
         robot_name=robot.name,
         task_name=task.name,
-        options=_jsonable(result.options),
+        options=plain(result.options),
         faults=tuple(ctx.faults),
-        stats=_jsonable(stats),
+        stats=plain(stats),
         metrics=metrics,
         ee_raw=ee_raw,
         environment=ctx.environment.as_dict(),
@@ -169,14 +170,3 @@ def _require_finite(method: str, values: dict[str, Any]) -> None:
             "trajectory diverged: try a smaller task dt, smaller gains or a slower task)",
             field=bad[0],
         )
-
-
-def _jsonable(d: dict[str, Any]) -> dict[str, Any]:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, np.ndarray):
-            v = v.tolist()
-        elif isinstance(v, np.generic):
-            v = v.item()
-        out[k] = v
-    return out

@@ -8,13 +8,13 @@ files are read by :func:`planner.plan_file.read_plan_file`, which checks every m
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from models import json_codec
 from models._arrays import readonly as _ro
 from models.errors import PlanFileError
 from planner.plan_file import ARRAYS as _ARRAYS
@@ -127,7 +127,7 @@ class Plan:
         arrays = {name: getattr(self, name) for name in _ARRAYS}
         if self.ee_raw is not None:
             arrays["ee_raw"] = self.ee_raw
-        meta = json.dumps(self.meta(), default=_json_default)
+        meta = json_codec.dumps(self.meta())
         with open(path, "wb") as fh:
             np.savez_compressed(fh, meta=np.array(meta), **arrays)
 
@@ -148,10 +148,10 @@ class Plan:
             method=meta.get("method", ""),
             robot_name=meta.get("robot", ""),
             task_name=meta.get("task", ""),
-            options=meta.get("options", {}),
+            options=json_codec.from_json(meta.get("options", {})),
             faults=tuple(tuple(f) for f in meta.get("faults", [])),
-            stats=meta.get("stats", {}),
-            metrics=meta.get("metrics", {}),
+            stats=json_codec.from_json(meta.get("stats", {})),
+            metrics=json_codec.from_json(meta.get("metrics", {})),
             environment=meta.get("environment") or {},
             task_spec=meta.get("task_spec") or {},
             task_origin=meta.get("task_origin"),
@@ -237,11 +237,3 @@ def describe_violation(v: dict[str, Any]) -> str:
             line += ", between nodes (the nodes are clear)"
         return line
     return str(v)
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(f"not JSON-serialisable: {type(obj).__name__}")

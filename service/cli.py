@@ -18,6 +18,7 @@ import threading
 
 import numpy as np
 
+from models import json_codec
 from models.errors import InvalidRequestError, UVMSPlannerError
 from planner.cli import Subcommand
 from planner.cli._args import (
@@ -31,7 +32,6 @@ from planner.cli._args import (
     task_spec,
 )
 from planner.methods import method_names
-from service import wire
 from service.plan_store import DEFAULT_MAX_BYTES, DEFAULT_MAX_PLANS
 from service.server import DEFAULT_PREFIX, PlannerServer
 from service.zconfig import DEFAULT_ENDPOINT
@@ -295,7 +295,7 @@ def run_request(args: argparse.Namespace) -> int:
             )
             plan = client.plan_reply(request).plan
     except UVMSPlannerError as exc:
-        print(json.dumps({"error": exc.to_dict()}), file=sys.stderr)
+        print(json_codec.dumps({"error": exc.to_dict()}), file=sys.stderr)
         return 1
     if args.out:
         try:
@@ -310,14 +310,14 @@ def run_request(args: argparse.Namespace) -> int:
         "duration": float(plan.t[-1] - plan.t[0]),
         "status": plan.stats.get("status"),
         "feasible": plan.stats.get("feasible"),
-        "violations": wire.to_jsonable(plan.stats.get("violations", [])),
-        "metrics": wire.to_jsonable(plan.metrics),
+        "violations": plan.stats.get("violations", []),
+        "metrics": plan.metrics,
         "out": args.out,
     }
     for key in ("grid", "replan"):
         if key in plan.stats:
-            summary[key] = wire.to_jsonable(plan.stats[key])
-    print(json.dumps(summary, indent=2))
+            summary[key] = plan.stats[key]
+    print(json_codec.dumps(summary, indent=2))
     return 0
 
 

@@ -38,6 +38,7 @@ import numpy as np
 import zenoh
 from numpy.typing import ArrayLike
 
+from models import json_codec
 from models.errors import InvalidRequestError
 from service import wire
 from service.errors import (
@@ -473,7 +474,8 @@ class PlannerClient:
             self.request("check", wire.encode_check_request(request)), wire.CHECK_REPLY
         )
         body = {
-            k: (v if k in ("tau", "F", "unmet") else wire.from_jsonable(v)) for k, v in body.items()
+            k: (v if k in ("tau", "F", "unmet") else json_codec.from_json(v))
+            for k, v in body.items()
         }
         for key in ("tau", "F", "unmet"):
             if key in body:

@@ -41,7 +41,6 @@ the request's log line (``numerical_warnings=37``).
 from __future__ import annotations
 
 import contextlib
-import json
 import logging
 import math
 import threading
@@ -55,8 +54,10 @@ import numpy as np
 
 import models
 import planner
+from models import json_codec
 from models.declared import fmt
 from models.errors import InvalidRequestError, PlanningTimeout, UnknownNameError
+from models.json_codec import canonical
 from planner.methods.base import CostEstimate
 from planner.replan import replan_request, task_fingerprint
 from planner.requests import MAX_PLANNING_TIME
@@ -223,7 +224,7 @@ class RequestProcessor:
         """``planner.load_task(spec)``; named tasks are cached (LRU of 64 by name+params)."""
         if isinstance(spec, dict) and "name" not in spec:
             return planner.load_task(spec)  # waypoints / samples: not cached
-        key = json.dumps(spec, sort_keys=True)
+        key = canonical(spec)
         with self._lock:
             hit = self._tasks.get(key)
             if hit is not None:
@@ -443,7 +444,7 @@ class RequestProcessor:
             "check": done - started,
             "total": time.monotonic() - received,
         }
-        return wire.dumps(wire.to_jsonable(body))
+        return wire.dumps(body)
 
     def robots_body(self) -> dict[str, Any]:
         """The ``robots-reply/1`` body: name, sizes, actuators and limits per robot."""
@@ -457,8 +458,8 @@ class RequestProcessor:
                     "n_actuators": int(r.n_actuators),
                     "dof_names": list(r.dof_names),
                     "actuator_names": list(r.actuator_names),
-                    "actuator_limits": wire.to_jsonable(r.actuator_limits),
-                    "home_q": wire.to_jsonable(r.home_q),
+                    "actuator_limits": json_codec.to_json(r.actuator_limits),
+                    "home_q": json_codec.to_json(r.home_q),
                 }
             )
         return {"schema": wire.ROBOTS_REPLY, "robots": robots}

@@ -14,6 +14,14 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema
 
 from planner.requests.arrays import REF
+from planner.requests.schema_ids import (
+    CHECK_REPLY,
+    ERROR,
+    PLAN_REPLY,
+    ROBOTS_REPLY,
+    STATUS_REPLY,
+    TASKS_REPLY,
+)
 
 __all__ = [
     "CheckReply",
@@ -83,7 +91,7 @@ class PlanReplyBody(_Reply):
 
     model_config = ConfigDict(title="uvms-planner plan reply")
 
-    schema_: _schema_const("uvms-planner/plan-reply/1")
+    schema_: _schema_const(PLAN_REPLY)
     id: str | None
     robot: str
     method: Annotated[str, Field(json_schema_extra=_method)]
@@ -144,7 +152,7 @@ class CheckReply(_Reply):
         title="uvms-planner check reply: required thrust per actuator against limits"
     )
 
-    schema_: _schema_const("uvms-planner/check-reply/1")
+    schema_: _schema_const(CHECK_REPLY)
     id: str | None
     robot: str
     feasible: bool = Field(description="within the thrust limits and collision-free")
@@ -170,7 +178,7 @@ class ErrorReply(_Reply):
 
     model_config = ConfigDict(title="uvms-planner error reply (the payload of a Zenoh error reply)")
 
-    schema_: _schema_const("uvms-planner/error/1")
+    schema_: _schema_const(ERROR)
     code: Literal[ERROR_CODES]  # type: ignore[valid-type]
     message: str
     field: str | None = Field(description="Dotted name of the offending field, e.g. faults[0].time")
@@ -194,7 +202,7 @@ class RobotsReply(_Reply):
 
     model_config = ConfigDict(title="uvms-planner robots reply")
 
-    schema_: _schema_const("uvms-planner/robots-reply/1")
+    schema_: _schema_const(ROBOTS_REPLY)
     robots: list[RobotInfo]
 
 
@@ -203,7 +211,7 @@ class TasksReply(_Reply):
 
     model_config = ConfigDict(title="uvms-planner tasks reply")
 
-    schema_: _schema_const("uvms-planner/tasks-reply/1")
+    schema_: _schema_const(TASKS_REPLY)
     tasks: list[str]
     methods: Annotated[list[str], Field(json_schema_extra=_methods_enum)]
 
@@ -213,7 +221,7 @@ class StatusReply(_Reply):
 
     model_config = ConfigDict(title="uvms-planner status reply")
 
-    schema_: _schema_const("uvms-planner/status-reply/1")
+    schema_: _schema_const(STATUS_REPLY)
     version: str
     prefix: str
     zenoh_id: str | None

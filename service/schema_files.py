@@ -10,7 +10,6 @@ with the package for clients in other languages; a test fails when they differ f
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -18,6 +17,7 @@ from typing import Any
 from pydantic import BaseModel
 from pydantic.json_schema import GenerateJsonSchema
 
+from models import json_codec
 from planner.requests import ARRAY_DEFS, CheckRequest, PlanRequest
 from planner.requests.arrays import resolve_refs
 from service.replies import (
@@ -61,7 +61,7 @@ def generate() -> dict[str, dict[str, Any]]:
     for stem, model in BODIES.items():
         body = resolve_refs(model.model_json_schema(by_alias=True, schema_generator=_Schema))
         defs = {**body.pop("$defs", {}), **ARRAY_DEFS, "xnumber": XNUMBER}
-        used = {k: v for k, v in defs.items() if f"#/$defs/{k}" in json.dumps([body, defs])}
+        used = {k: v for k, v in defs.items() if f"#/$defs/{k}" in json_codec.dumps([body, defs])}
         schema = {"$schema": DRAFT, "$id": f"urn:uvms-planner:schema:{stem}:1", **body}
         if used:
             schema["$defs"] = dict(sorted(used.items()))
@@ -71,7 +71,7 @@ def generate() -> dict[str, dict[str, Any]]:
 
 def render(schema: dict[str, Any]) -> str:
     """The file text of a schema (2-space indent, trailing newline)."""
-    return json.dumps(schema, indent=2, ensure_ascii=False) + "\n"
+    return json_codec.dumps(schema, indent=2) + "\n"
 
 
 def write(directory: Path = SCHEMA_DIR) -> list[Path]:

@@ -37,8 +37,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
+from models import json_codec
 from models.errors import (
     InfeasibleProblemError,
     InvalidRequestError,
@@ -50,6 +49,16 @@ from models.errors import (
 from planner.plan_result import Plan
 from planner.requests import CheckRequest, PlanRequest
 from planner.requests.arrays import decode_array, encode_array
+from planner.requests.schema_ids import (
+    CHECK_REPLY,
+    CHECK_REQUEST,
+    ERROR,
+    PLAN_REPLY,
+    PLAN_REQUEST,
+    ROBOTS_REPLY,
+    STATUS_REPLY,
+    TASKS_REPLY,
+)
 from service.errors import ServiceBusyError, ServiceError
 from service.replies import ERROR_CODES
 
@@ -59,7 +68,6 @@ __all__ = [
     "DEFAULT_LIMITS",
     "ERROR",
     "ERROR_CODES",
-    "NONFINITE",
     "PLAN_ARRAYS",
     "PLAN_REPLY",
     "PLAN_REQUEST",
@@ -83,20 +91,10 @@ __all__ = [
     "encode_plan_request",
     "error_body",
     "exception_from_error",
-    "from_jsonable",
     "loads",
-    "to_jsonable",
     "wire_code",
 ]
 
-PLAN_REQUEST = "uvms-planner/plan-request/1"
-PLAN_REPLY = "uvms-planner/plan-reply/1"
-CHECK_REQUEST = "uvms-planner/check-request/1"
-CHECK_REPLY = "uvms-planner/check-reply/1"
-ERROR = "uvms-planner/error/1"
-ROBOTS_REPLY = "uvms-planner/robots-reply/1"
-TASKS_REPLY = "uvms-planner/tasks-reply/1"
-STATUS_REPLY = "uvms-planner/status-reply/1"
 
 _MAX_INT_DIGITS = 30
 
@@ -200,52 +198,9 @@ def loads(payload: bytes | bytearray | memoryview | str, *, max_bytes: int) -> d
 
 
 def dumps(obj: Any) -> bytes:
-    """Compact UTF-8 JSON; refuses NaN/Infinity (use :func:`to_jsonable` first)."""
-    return json.dumps(obj, allow_nan=False, separators=(",", ":")).encode("utf-8")
-
-
-#: How non-finite numbers travel in replies (JSON has no NaN/Infinity literals).
-NONFINITE = {"NaN": math.nan, "Infinity": math.inf, "-Infinity": -math.inf}
-
-
-def to_jsonable(value: Any) -> Any:
-    """Turn a nested structure of numpy and Python values into plain JSON values.
-
-    numpy scalars become Python numbers, arrays (nested) lists, tuples lists, other
-    objects their ``str``. Non-finite floats become the strings ``"NaN"``,
-    ``"Infinity"``, ``"-Infinity"`` (what ``float()`` and JavaScript's ``Number()`` parse;
-    see :func:`from_jsonable`).
-    """
-    if value is None or isinstance(value, (bool, str)):
-        return value
-    if isinstance(value, (int, np.integer)) and not isinstance(value, np.bool_):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    if isinstance(value, (float, np.floating)):
-        v = float(value)
-        if math.isfinite(v):
-            return v
-        return "NaN" if math.isnan(v) else ("Infinity" if v > 0 else "-Infinity")
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, Mapping):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    return str(value)
-
-
-def from_jsonable(value: Any) -> Any:
-    """Inverse of :func:`to_jsonable` for numbers: ``"NaN"``/``"Infinity"``/``"-Infinity"``
-    strings anywhere in a nested structure become floats again."""
-    if isinstance(value, str):
-        return NONFINITE.get(value, value)
-    if isinstance(value, dict):
-        return {k: from_jsonable(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [from_jsonable(v) for v in value]
-    return value
+    """The UTF-8 bytes of a body (:func:`models.json_codec.dumps`: strict JSON, non-finite
+    numbers as ``"NaN"``, ``"Infinity"``, ``"-Infinity"``)."""
+    return json_codec.dumps(obj).encode("utf-8")
 
 
 # --------------------------------------------------------------------------- requests
@@ -371,12 +326,13 @@ def encode_plan_reply(
         body[name] = encode_array(getattr(plan, name))
     body["ee_raw"] = None if plan.ee_raw is None else encode_array(plan.ee_raw)
     body["faults"] = [
-        {"actuator": to_jsonable(a), "time": to_jsonable(t)} for a, t in (plan.faults or ())
+        {"actuator": json_codec.to_json(a), "time": json_codec.to_json(t)}
+        for a, t in (plan.faults or ())
     ]
-    body["options"] = to_jsonable(dict(plan.options or {}))
-    body["metrics"] = to_jsonable(dict(plan.metrics or {}))
-    body["stats"] = to_jsonable(dict(plan.stats or {}))
-    body["timing"] = to_jsonable(dict(timing or {}))
+    body["options"] = json_codec.to_json(dict(plan.options or {}))
+    body["metrics"] = json_codec.to_json(dict(plan.metrics or {}))
+    body["stats"] = json_codec.to_json(dict(plan.stats or {}))
+    body["timing"] = json_codec.to_json(dict(timing or {}))
     return dumps(body)
 
 
@@ -416,9 +372,9 @@ def decode_plan_reply(payload: bytes | bytearray | memoryview | str) -> PlanRepl
             **arrays,
             method=str(obj["method"]),
             robot_name=str(obj["robot"]),
-            options=from_jsonable(dict(obj.get("options") or {})),
-            stats=from_jsonable(dict(obj.get("stats") or {})),
-            metrics=from_jsonable(dict(obj.get("metrics") or {})),
+            options=json_codec.from_json(dict(obj.get("options") or {})),
+            stats=json_codec.from_json(dict(obj.get("stats") or {})),
+            metrics=json_codec.from_json(dict(obj.get("metrics") or {})),
             faults=tuple((f["actuator"], float(f["time"])) for f in obj.get("faults") or ()),
             ee_raw=(
                 None

@@ -32,6 +32,7 @@ from typing import Any
 
 import zenoh
 
+from models import json_codec
 from models.errors import InvalidRequestError
 
 __all__ = [
@@ -66,7 +67,7 @@ def load_config(config: ConfigLike) -> zenoh.Config:
         return config
     try:
         if isinstance(config, Mapping):
-            return zenoh.Config.from_json5(json.dumps(config))
+            return zenoh.Config.from_json5(json_codec.dumps(config))
         text = os.fspath(config)
         if isinstance(config, str) and text.lstrip().startswith("{"):
             return zenoh.Config.from_json5(text)
@@ -84,7 +85,7 @@ def _get(cfg: zenoh.Config, key: str) -> Any:
 
 
 def _set(cfg: zenoh.Config, key: str, value: Any) -> None:
-    cfg.insert_json5(key, json.dumps(value))
+    cfg.insert_json5(key, json_codec.dumps(value))
 
 
 def _endpoints(value: str | Sequence[str] | None) -> list[str]:

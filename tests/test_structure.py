@@ -9,8 +9,10 @@ module, else ``a.b``), not to its parent packages.
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
+from collections import defaultdict
 from pathlib import Path
 
 import pytest
@@ -19,7 +21,17 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("models", "problems", "planner", "service")
 #: Layer of each package: a module may import its own layer or lower ones only.
 LAYER = {"models": 0, "problems": 1, "planner": 2, "service": 3}
-MAX_LINES = 500
+MAX_LINES = 400
+#: Modules over :data:`MAX_LINES` that other issues own and split (the lead lowers these
+#: when their branches land); a module of this list may not grow.
+LINE_ALLOWANCE = {
+    "models.dynamics": 475,  # issue 26, kernel part (one kinematic chain)
+    "models.geometry": 480,  # issue 26, environment part (shapes into models/)
+    "models.thrusters.healey": 490,
+    "problems.allocation.qp": 493,
+    "planner.simulation.loop": 403,  # issue 26, closed-loop builder part
+    "planner.batch.fault_pairs": 477,
+}
 
 
 def _modules() -> dict[str, Path]:
@@ -131,7 +143,80 @@ def test_import_planner_does_not_import_zenoh():
 @pytest.mark.parametrize("module", sorted(_modules()))
 def test_modules_stay_small(module):
     lines = _modules()[module].read_text(encoding="utf-8").count("\n")
-    assert lines <= MAX_LINES, f"{module}: {lines} lines (at most {MAX_LINES}: split it)"
+    cap = LINE_ALLOWANCE.get(module, MAX_LINES)
+    assert lines <= cap, f"{module}: {lines} lines (at most {cap}: split it where it parts)"
+
+
+def _trees() -> dict[str, ast.Module]:
+    return {m: ast.parse(p.read_text(encoding="utf-8")) for m, p in _modules().items()}
+
+
+#: The one JSON encoder (``models.json_codec``): nothing else calls ``json.dump(s)``.
+ENCODER = "models.json_codec"
+
+
+def test_json_text_is_written_by_the_one_encoder():
+    calls = []
+    for module, tree in _trees().items():
+        if module == ENCODER:
+            continue
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and node.attr in ("dump", "dumps"):
+                if isinstance(node.value, ast.Name) and node.value.id == "json":
+                    calls.append(f"{module}:{node.lineno}")
+            if isinstance(node, ast.ImportFrom) and node.module == "json":
+                if any(a.name in ("dump", "dumps") for a in node.names):
+                    calls.append(f"{module}:{node.lineno}")
+    assert calls == [], f"json.dump(s) outside {ENCODER} (use models.json_codec): {calls}"
+
+
+def _docstrings(tree: ast.Module) -> set[int]:
+    """ids of the docstring constants of a module and its classes and functions."""
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+                out.add(id(body[0].value))
+    return out
+
+
+SCHEMA_ID = re.compile(r"uvms-planner/[a-z0-9-]+/[0-9]+")
+
+
+def test_each_schema_id_is_written_in_one_module():
+    """A wire or file schema id (``uvms-planner/plan-request/1``) is declared once
+    (:mod:`planner.requests.schema_ids`); everything else imports the constant."""
+    where: dict[str, set[str]] = defaultdict(set)
+    for module, tree in _trees().items():
+        docs = _docstrings(tree)
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str):
+                if id(node) not in docs:
+                    for found in SCHEMA_ID.findall(node.value):
+                        where[found].add(module)
+    repeated = {k: sorted(v) for k, v in where.items() if len(v) > 1}
+    assert repeated == {}, f"schema ids written in more than one module: {repeated}"
+    assert where, "the schema ids are no longer found (the test would pass vacuously)"
+
+
+#: Modules that may build a cache by hand instead of :class:`models.build_cache.BuildCache`
+#: (owned by issue 31, which reworks them).
+CACHE_ALLOWANCE = {"problems.trajectory.built", "problems.trajectory.cache"}
+
+
+def test_one_cache_class():
+    """Least-recently-used stores of objects are :class:`models.build_cache.BuildCache`: no
+    ``OrderedDict`` elsewhere (``functools.lru_cache`` memoises pure functions only)."""
+    found = []
+    for module, tree in _trees().items():
+        if module == "models.build_cache" or module in CACHE_ALLOWANCE:
+            continue
+        for node in ast.walk(tree):
+            name = node.attr if isinstance(node, ast.Attribute) else getattr(node, "id", None)
+            if name == "OrderedDict":
+                found.append(f"{module}:{node.lineno}")
+    assert found == [], f"hand-written caches (use BuildCache): {found}"
 
 
 def test_the_product_refers_to_no_file_outside_the_repository():

@@ -36,10 +36,11 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 from models.errors import InvalidRequestError
+from models.json_codec import canonical
+from planner.requests.schema_ids import PLAN_REQUEST
 
 __all__ = ["BatchJob", "expand_sweep", "job_id", "jobs_from_requests", "load_manifest"]
 
-PLAN_REQUEST_SCHEMA = "uvms-planner/plan-request/1"
 _SWEEP_LISTS = ("robots", "tasks", "methods", "fault_sets")
 _SWEEP_COMMON = (
     "options",
@@ -111,10 +112,6 @@ class BatchJob:
         return ";".join(out)
 
 
-def _canonical(obj: Any) -> str:
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
-
-
 def job_id(request: Mapping) -> str:
     """The request's ``id`` if given, else ``"job-" + sha256(canonical JSON)[:12]``."""
     given = request.get("id")
@@ -123,7 +120,7 @@ def job_id(request: Mapping) -> str:
             raise InvalidRequestError(f"id: must be a non-empty string, got {given!r}", field="id")
         return given
     body = {k: v for k, v in request.items() if k not in ("id", "schema")}
-    return "job-" + hashlib.sha256(_canonical(body).encode("utf-8")).hexdigest()[:12]
+    return "job-" + hashlib.sha256(canonical(body).encode("utf-8")).hexdigest()[:12]
 
 
 def jobs_from_requests(requests: Iterable[Mapping], where: str = "jobs") -> list[BatchJob]:
@@ -142,7 +139,7 @@ def jobs_from_requests(requests: Iterable[Mapping], where: str = "jobs") -> list
                 field=f"{where}[{i}]",
             )
         body = dict(req)
-        body.setdefault("schema", PLAN_REQUEST_SCHEMA)
+        body.setdefault("schema", PLAN_REQUEST)
         jid = job_id(body)
         if jid in seen:
             raise InvalidRequestError(
@@ -193,7 +190,7 @@ def expand_sweep(sweep: Mapping) -> list[dict]:
         lists["robots"], lists["tasks"], lists["methods"], lists["fault_sets"]
     ):
         req: dict[str, Any] = {
-            "schema": PLAN_REQUEST_SCHEMA,
+            "schema": PLAN_REQUEST,
             "robot": robot,
             "task": task,
             "method": method,

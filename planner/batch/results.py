@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from models import json_codec
 from models.errors import PlanFileError
 from planner.batch.manifest import BatchJob
 from planner.plan_result import Plan
@@ -106,23 +107,31 @@ class JobRecord:
         return self.status == "ok"
 
     def to_json(self) -> dict:
-        return {
-            "id": self.id,
-            "robot": self.robot,
-            "task": self.task,
-            "method": self.method,
-            "faults": self.faults,
-            "status": self.status,
-            "error": self.error,
-            "plan_time": _finite_or_none(self.plan_time),
-            "wall_time": _finite_or_none(self.wall_time),
-            "worker": self.worker,
-            "metrics": {k: _finite_or_none(v) for k, v in self.metrics.items()},
-            "request": _json_safe(self.request),
-        }
+        """The summary line's object (:func:`models.json_codec.to_json`: non-finite
+        numbers as ``"NaN"``, ``"Infinity"``, ``"-Infinity"``, and so are those of a
+        request holding them, which fails alone with the decoder's message)."""
+        return json_codec.to_json(
+            {
+                "id": self.id,
+                "robot": self.robot,
+                "task": self.task,
+                "method": self.method,
+                "faults": self.faults,
+                "status": self.status,
+                "error": self.error,
+                "plan_time": self.plan_time,
+                "wall_time": self.wall_time,
+                "worker": self.worker,
+                "metrics": self.metrics,
+                "request": self.request,
+            }
+        )
 
     @classmethod
     def from_json(cls, obj: dict) -> JobRecord:
+        """The record of a summary line (``null`` times and metrics, as summaries of
+        earlier versions wrote non-finite ones, read as NaN)."""
+        obj = json_codec.from_json(obj)
         return cls(
             id=str(obj["id"]),
             robot=str(obj.get("robot", "")),
@@ -194,28 +203,6 @@ class BatchResult:
         return {r.id: r for r in self.records}
 
 
-def _finite_or_none(v: Any) -> Any:
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
-
-
-def _json_safe(value: Any) -> Any:
-    """``value`` as strict JSON: non-finite numbers as ``"NaN"``, ``"Infinity"``,
-    ``"-Infinity"`` (the wire's spelling), other non-JSON values (TOML dates) as text, so
-    that the summary line of a job whose request holds them is written (and the job fails
-    alone, with the decoder's message)."""
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return "NaN" if math.isnan(value) else ("Infinity" if value > 0 else "-Infinity")
-    if value is None or isinstance(value, str | int | float):
-        return value
-    return str(value)
-
-
 def _nan_if_none(v: Any) -> Any:
     return math.nan if v is None else v
 
@@ -249,7 +236,7 @@ class ResultsFolder:
         for name, text in (
             (
                 "summary.jsonl",
-                "".join(json.dumps(r.to_json(), allow_nan=False) + "\n" for r in keep),
+                "".join(json_codec.dumps(r.to_json()) + "\n" for r in keep),
             ),
             ("summary.csv", _csv_text(keep)),
         ):
@@ -292,7 +279,7 @@ class ResultsFolder:
             metrics=metrics,
             request=job.request,
         )
-        self._jsonl.write(json.dumps(record.to_json(), allow_nan=False) + "\n")
+        self._jsonl.write(json_codec.dumps(record.to_json()) + "\n")
         self._jsonl.flush()
         self._csv.writerow(record.csv_row())
         self._csv_fh.flush()

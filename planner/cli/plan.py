@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 import planner
+from models import json_codec
 from planner.cli._args import (
     add_current_argument,
     add_environment_argument,
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  written: {args.out}")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"metrics": plan.metrics, "stats": plan.stats}, fh, indent=2)
+            fh.write(json_codec.dumps({"metrics": plan.metrics, "stats": plan.stats}, indent=2))
     return 0
 
 

@@ -8,9 +8,9 @@ import sys
 from pathlib import Path
 
 import models
+from models import json_codec
 from models.errors import InvalidRequestError, UVMSPlannerError
 from planner.cli._args import add_current_argument, parse_current
-from planner.comparison.report import jsonable
 from planner.plan_result import Plan
 from planner.simulation import CONTROLLERS, NOISE_PRESETS, THRUSTER_MODELS, simulate
 
@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     except (UVMSPlannerError, json.JSONDecodeError) as e:
         print(f"simulate: error: {e}", file=sys.stderr)
         return 2
-    doc = json.dumps(jsonable({"settings": ro.settings, "metrics": ro.metrics}), indent=1)
+    doc = json_codec.dumps({"settings": ro.settings, "metrics": ro.metrics}, indent=1)
     if args.out:
         Path(args.out).write_text(doc)
     print(doc)

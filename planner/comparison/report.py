@@ -7,13 +7,13 @@ The printed table (:data:`TABLE_COLUMNS`, 4 significant digits) is the same in
 from __future__ import annotations
 
 import csv
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from models import json_codec
 from planner.comparison.scenarios import Scenario
 from planner.comparison.unforeseen import replan_lines
 from planner.tasks.spectrum import describe_grid
@@ -315,7 +315,7 @@ def report_document(
 def write_report_files(out_dir: Path, text: str, document: dict, table: dict) -> list[str]:
     """Write ``report.txt``, ``report.json`` and ``metrics.csv`` into ``out_dir``."""
     (out_dir / "report.txt").write_text(text + "\n")
-    (out_dir / "report.json").write_text(json.dumps(document, indent=1))
+    (out_dir / "report.json").write_text(json_codec.dumps(document, indent=1))
     with open(out_dir / "metrics.csv", "w", newline="") as fh:
         wr = csv.writer(fh)
         wr.writerow(["method", "status", *table["columns"]])

@@ -53,6 +53,7 @@ from .common import (
     RequestId,
 )
 from .environment import Environment, Position
+from .schema_ids import CHECK_REQUEST, PLAN_REQUEST
 from .tasks import TaskSpec
 
 __all__ = [
@@ -66,9 +67,6 @@ __all__ = [
     "Replan",
     "StartState",
 ]
-
-PLAN_REQUEST = "uvms-planner/plan-request/1"
-CHECK_REQUEST = "uvms-planner/check-request/1"
 
 
 class Fault(Declared):
@@ -280,7 +278,7 @@ class PlanRequest(DeclaredRoot):
         "json_schema_extra": _schema_required,
     }
 
-    schema_: Literal["uvms-planner/plan-request/1"] = Field(PLAN_REQUEST, alias="schema")
+    schema_: Literal[PLAN_REQUEST] = Field(PLAN_REQUEST, alias="schema")
     id: RequestId | None = None
     robot: Name = Field(description="Robot name served by the service (see <prefix>/robots).")
     task: TaskSpec
@@ -371,7 +369,7 @@ class CheckRequest(DeclaredRoot):
         "json_schema_extra": _schema_required,
     }
 
-    schema_: Literal["uvms-planner/check-request/1"] = Field(CHECK_REQUEST, alias="schema")
+    schema_: Literal[CHECK_REQUEST] = Field(CHECK_REQUEST, alias="schema")
     id: RequestId | None = None
     robot: Name
     reference: Reference

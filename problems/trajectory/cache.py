@@ -57,6 +57,7 @@ except ImportError:  # pragma: no cover - not POSIX: evictions are not serialise
 
 import casadi as ca
 
+from models import json_codec
 from models.errors import InvalidRequestError
 
 __all__ = ["DEFAULT_MAX_MB", "ENV_VAR", "MAX_MB_ENV_VAR", "SolverCache", "default_cache"]
@@ -151,7 +152,7 @@ class SolverCache:
             "machine": platform.machine(),
             "system": platform.system(),
         }
-        blob = json.dumps(doc, sort_keys=True, separators=(",", ":"), default=str)
+        blob = json_codec.canonical(doc)
         return hashlib.sha256(blob.encode()).hexdigest()
 
     # -- in memory ----------------------------------------------------------------------
@@ -204,7 +205,7 @@ class SolverCache:
             meta.setdefault("key", key)
             meta.setdefault("created", time.time())
             meta.setdefault("build_seconds", time.perf_counter() - t0)
-            (tmp / _META).write_text(json.dumps(meta, indent=1, sort_keys=True, default=str))
+            (tmp / _META).write_text(json_codec.dumps(meta, indent=1, sort_keys=True))
             final = self._directory / key
             try:
                 os.rename(tmp, final)
