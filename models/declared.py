@@ -24,9 +24,11 @@ for the value's path and an optional ``sub`` path appended to the field (``.shap
 
 from __future__ import annotations
 
+import functools
 import re
 import typing
 from collections.abc import Mapping
+from contextvars import ContextVar
 from typing import Annotated, Any, ClassVar, TypeVar
 
 from pydantic import (
@@ -35,6 +37,7 @@ from pydantic import (
     ConfigDict,
     Field,
     Strict,
+    TypeAdapter,
     ValidationError,
 )
 from pydantic_core import PydanticCustomError
@@ -54,6 +57,8 @@ __all__ = [
     "full_match",
     "join_path",
     "request_error",
+    "unknown_key",
+    "validate_nested",
 ]
 
 #: Placeholder for the value's path in custom error messages (replaced when reported).
@@ -186,6 +191,18 @@ def _allowed(cls: type[BaseModel] | None) -> list[str]:
     return sorted((f.alias or n) for n, f in cls.model_fields.items())
 
 
+def unknown_key(path: str, allowed: Any = ()) -> str:
+    """The one wording of an unknown key, for every declared model and reader:
+    ``"task.speed: unknown key 'speed' in task; allowed: ['name', 'params']"``.
+
+    ``path`` is the key's full path, ``allowed`` the keys allowed beside it (none: not
+    listed)."""
+    parent, _, key = path.rpartition(".")
+    listed = sorted(allowed)
+    tail = f"; allowed: {listed}" if listed else ""
+    return f"{path}: unknown key {key!r} in {parent or 'the request'}{tail}"
+
+
 def _describe(err: Mapping[str, Any], path: str, model: type[BaseModel] | None) -> str:
     kind, ctx, value = err["type"], err.get("ctx") or {}, err.get("input")
     where = path or "the request"
@@ -193,9 +210,7 @@ def _describe(err: Mapping[str, Any], path: str, model: type[BaseModel] | None) 
     if kind == "missing":
         return f"{path}: missing required key {key!r} in {parent or 'the request'}"
     if kind == "extra_forbidden":
-        allowed = _allowed(model)
-        tail = f"; allowed: {allowed}" if allowed else ""
-        return f"{path}: unknown key {key!r} in {parent or 'the request'}{tail}"
+        return unknown_key(path, _allowed(model))
     bounds = {
         "greater_than": (">", "gt"),
         "greater_than_equal": (">=", "ge"),
@@ -251,6 +266,40 @@ def request_error(
         message = _describe(err, join_path(prefix, loc), _model_at(model, loc) if model else None)
     cls = UnknownNameError if err["type"] == "unknown_name" else InvalidRequestError
     return cls(message, field=field or None)
+
+
+def validate_nested(kind: Any, value: Any) -> Any:
+    """``value`` validated as ``kind`` (a model class or any type) from inside another
+    model's validator: the first error is re-raised as a custom error at the current path
+    (its message and ``field`` then name the full path, ``options.kp``), an unknown name
+    staying an :class:`~models.errors.UnknownNameError`.
+
+    For a field whose type depends on another field (a method's options, a named task's
+    parameters)."""
+    if isinstance(kind, type) and isinstance(value, kind):
+        return value
+    model = kind if isinstance(kind, type) and issubclass(kind, BaseModel) else None
+    token = _NESTED.set(True)  # a DeclaredRoot's constructor leaves its error to us
+    try:
+        if model is not None:
+            return model.model_validate(value)
+        return _adapter(kind).validate_python(value)
+    except ValidationError as exc:
+        err = request_error(exc, HERE, model)
+        kind_name = "unknown_name" if isinstance(err, UnknownNameError) else "invalid"
+        sub = (err.field or HERE)[len(HERE) :]
+        raise custom_error(err.message, sub=sub, kind=kind_name) from None
+    finally:
+        _NESTED.reset(token)
+
+
+#: Set while :func:`validate_nested` validates (this thread or task only).
+_NESTED: ContextVar[bool] = ContextVar("declared_nested", default=False)
+
+
+@functools.cache
+def _adapter(kind: Any) -> TypeAdapter:
+    return TypeAdapter(kind)
 
 
 class Declared(BaseModel):
@@ -312,4 +361,6 @@ class DeclaredRoot(Declared):
         try:
             super().__init__(**data)
         except ValidationError as exc:
+            if _NESTED.get():  # inside validate_nested: it names the path
+                raise
             raise request_error(exc, type(self).where, type(self)) from None

@@ -1,82 +1,46 @@
-"""``planner.plan``: one entry point for every method, returning a :class:`Plan`."""
+"""``planner.plan``: the Python front end of the planner, one entry point for every method.
+
+It builds the :class:`~planner.requests.PlanRequest` of its arguments (validated as the
+service validates a request body) and calls :func:`planner.solve`.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from models.dynamics import Dynamics
-from models.dynamics_cache import shared_dynamics
-from models.errors import InvalidRequestError
 from models.robot import Robot
-from models.robot_file import load_robot
-from planner.finish import finish
-from planner.methods.context import Deadline, PlanningContext
+from planner.catalogue import LocalCatalogue
+from planner.methods.context import Deadline
 from planner.methods.registry import get_method
 from planner.plan_result import Plan
-from planner.requests import Environment, PlanRequest, StartState
-from planner.tasks import Task, load_task
-from planner.violations import require_clear_start
+from planner.requests import Environment, PlanRequest, StartState, TaskSpec
+from planner.solve import solve
+from planner.tasks import Task
 
-__all__ = ["plan", "plan_request", "resolve_start_state"]
+__all__ = ["plan", "python_faults", "python_options", "python_request"]
 
-
-def resolve_start_state(robot: Robot, start_state: Any) -> tuple[np.ndarray, np.ndarray]:
-    """``(q0, w0)`` from ``None`` (home, at rest), ``{"q": [...], "w": [...]}`` or a
-    :class:`~planner.requests.StartState`, checked against the robot.
-
-    Raises
-    ------
-    InvalidRequestError
-        ``start_state.q`` / ``.w`` of the wrong length, a pitch beyond +-80 deg, or a joint
-        outside its limits.
-    """
-    nd = robot.n_dof
-    q0 = np.array(robot.home_q, dtype=float)
-    w0 = np.zeros(nd)
-    if start_state is None:
-        return q0, w0
-    state = StartState.parse(start_state, "start_state")
-    for key, target in (("q", q0), ("w", w0)):
-        value = getattr(state, key)
-        if value is None:
-            continue
-        if value.shape != (nd,):
-            raise InvalidRequestError(
-                f"start_state.{key} has {value.size} entries; robot {robot.name!r} has "
-                f"n_dof = {nd}",
-                field=f"start_state.{key}",
-            )
-        target[:] = value
-    if abs(q0[4]) > np.radians(80):
-        raise InvalidRequestError(
-            "start_state.q[4]: pitch must be within +-80 deg (Euler singularity at 90 deg)",
-            field="start_state.q",
-        )
-    lim = robot.joint_limits
-    for i in range(robot.n_joints):
-        if not lim[i, 0] <= q0[6 + i] <= lim[i, 1]:
-            raise InvalidRequestError(
-                f"start_state.q[{6 + i}]: joint {robot.joints[i].name} at {q0[6 + i]:.4g} rad "
-                f"is outside its limits [{lim[i, 0]:.4g}, {lim[i, 1]:.4g}]",
-                field="start_state.q",
-            )
-    return q0, w0
+#: What :func:`plan` takes for a fault schedule: ``[(actuator, time [s]), ...]`` or
+#: ``[{"actuator": ..., "time": ...}, ...]``.
+FaultSchedule = Sequence[tuple[int | str, float] | Mapping[str, Any]]
 
 
 def plan(
     robot: Robot | str,
-    task: Task | str | dict,
+    task: Task | str | Mapping[str, Any] | TaskSpec,
     method: str = "udmp-closed-form",
     *,
-    faults: Any = (),
-    options: Any = None,
-    start_state: Any = None,
-    actuator_limits: Any = None,
+    faults: FaultSchedule | None = (),
+    options: Mapping[str, Any] | Any | None = None,
+    start_state: Mapping[str, ArrayLike] | StartState | None = None,
+    actuator_limits: ArrayLike | Mapping[str, Sequence[float]] | None = None,
     time_budget: float | None = None,
     dynamics: Dynamics | None = None,
-    environment: Any = None,
+    environment: Mapping[str, Any] | Environment | None = None,
 ) -> Plan:
     """Plan a motion of ``robot`` that makes the end-effector follow ``task``.
 
@@ -124,65 +88,53 @@ def plan(
         ``stats["violations"]`` listing what and when.
     """
     deadline = Deadline(time_budget)
-    if isinstance(robot, str):
-        robot = load_robot(robot)
-    if actuator_limits is not None:
-        robot = robot.with_actuator_limits(actuator_limits)  # the dynamics do not change
-    chosen = get_method(method)
-    if not isinstance(task, Task):
-        task = load_task(task)
-    opts = chosen.options(options)
-    env = Environment.parse(environment, "environment")
-    faults = robot.normalize_faults(faults)
-    q0, w0 = resolve_start_state(robot, start_state)
-    dyn = dynamics if dynamics is not None else shared_dynamics(robot)
-    anchored = task.anchored(np.asarray(dyn.ee_position(q0)).ravel())
-    t = anchored.time_grid()
-    if anchored.duration < 0.1 or len(t) < 3:
-        raise InvalidRequestError(
-            f"task: duration {anchored.duration:.3g} s with step {anchored.dt:.3g} s gives "
-            f"{len(t) - 1} interval(s); a plan needs >= 0.1 s and >= 2 intervals",
-            field="task.duration",
-        )
-    require_clear_start(robot, float(t[0]), q0, env)
-    ctx = PlanningContext(robot, dyn, anchored, t, q0, w0, faults, deadline, env)
-    result = chosen.plan(ctx, opts)
-    deadline.check(f"by method {method!r}")
-    return finish(ctx, method, result)
-
-
-def plan_request(
-    request: PlanRequest,
-    *,
-    robot: Robot | None = None,
-    dynamics: Dynamics | None = None,
-    task: Task | None = None,
-    time_budget: float | None = None,
-) -> Plan:
-    """Plan a decoded :class:`~planner.requests.PlanRequest` (service and batch).
-
-    Parameters
-    ----------
-    request
-        The request.
-    robot
-        The robot it names, already loaded (default: ``load_robot(request.robot)``).
-    dynamics
-        Its prebuilt dynamics.
-    task
-        Its task, already loaded (e.g. from a cache; default from ``request.task``).
-    time_budget
-        Budget [s] (default the request's ``allowed_planning_time``).
-    """
-    return plan(
-        robot if robot is not None else request.robot,
-        task if task is not None else request.task.to_spec(),
-        method=request.method,
-        faults=request.fault_pairs(),
-        options=request.options,
-        start_state=request.start_state,
-        actuator_limits=request.actuator_limits,
-        time_budget=request.allowed_planning_time if time_budget is None else time_budget,
-        dynamics=dynamics,
-        environment=request.environment,
+    catalogue = LocalCatalogue(dynamics)
+    request = python_request(
+        robot=catalogue.robot(robot),
+        task=task,
+        method=method,
+        faults=python_faults(faults),
+        options=python_options(method, options),
+        start_state=start_state,
+        actuator_limits=actuator_limits,
+        environment=environment,
     )
+    return solve(request, catalogue=catalogue, deadline=deadline)
+
+
+def python_request(**fields: Any) -> PlanRequest:
+    """The :class:`PlanRequest` of a Python call's arguments (None: not given)."""
+    return PlanRequest(**{k: v for k, v in fields.items() if v is not None})
+
+
+def python_faults(faults: FaultSchedule | None) -> list[dict[str, Any]]:
+    """A Python fault schedule as request faults: ``(actuator, time)`` pairs as
+    ``{"actuator", "time"}``, numpy scalars as Python numbers (anything else is left
+    for the request to refuse, naming ``faults[i]``)."""
+    out = []
+    for item in faults or ():
+        if isinstance(item, Mapping):
+            out.append(dict(item))
+            continue
+        try:
+            actuator, time_s = item
+        except (TypeError, ValueError):
+            out.append(item)
+            continue
+        if isinstance(actuator, np.integer):
+            actuator = int(actuator)
+        if isinstance(time_s, np.integer | np.floating):
+            time_s = float(time_s)
+        out.append({"actuator": actuator, "time": time_s})
+    return out
+
+
+def python_options(method: Any, options: Any) -> Any:
+    """A Python caller's options, validated with the method's model (nested settings
+    such as the NLP's ``build`` and ``weights`` included, which the wire does not take);
+    an unknown method is left for the request to refuse."""
+    from planner.methods.registry import method_names
+
+    if options is None or not isinstance(method, str) or method not in method_names():
+        return options
+    return get_method(method).options(options)

@@ -22,33 +22,32 @@ warm start, the horizon, the start error.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from models.dynamics import Dynamics
-from models.dynamics_cache import shared_dynamics
-from models.errors import InfeasibleProblemError, InvalidRequestError, PlanningTimeout, SolverError
+from models.errors import InvalidRequestError
 from models.robot import Robot
-from models.robot_file import load_robot
-from planner.api import resolve_start_state
-from planner.finish import finish
-from planner.methods.context import Deadline, PlanningContext
-from planner.methods.registry import get_method
+from planner.api import python_faults, python_options, python_request
+from planner.catalogue import LocalCatalogue
+from planner.methods.context import Deadline
 from planner.plan_result import Plan
-from planner.requests import Environment, PlanRequest
-from planner.tasks import Task, load_task
-from planner.violations import require_clear_start
+from planner.prepare import MIN_REPLAN_SPAN
+from planner.requests import PlanRequest
+from planner.solve import solve
+from planner.tasks import Task
 
-__all__ = ["MIN_REPLAN_SPAN", "TaskAnchor", "replan", "replan_request", "task_fingerprint"]
+__all__ = ["MIN_REPLAN_SPAN", "TaskAnchor", "replan"]
 
-#: Shortest horizon a re-plan covers [s] (the shortest plan, see ``planner.plan``).
-MIN_REPLAN_SPAN = 0.1
-#: A measured end-effector further than this from the task [m] is named in a re-plan's
-#: solver or infeasibility error (a wrong ``origin`` is the likelier cause).
-FAR_START = 1.0
+#: The request paths of a re-plan's errors, as :func:`replan` names its arguments.
+_ARGUMENTS = {
+    "replan.t": "t_now",
+    "replan.origin": "previous.origin",
+    "replan.from": "previous",
+    "start_state": "state",
+}
 
 
 @dataclass(frozen=True)
@@ -82,20 +81,6 @@ class TaskAnchor:
     options: Any = None
     environment: Any = None
     heading: float | None = None
-
-
-@dataclass(frozen=True)
-class _Source:
-    """What a re-plan takes from ``previous``."""
-
-    robot: Robot
-    task: Task  # anchored
-    method: str
-    options: Any
-    environment: Any
-    heading: float | None
-    step: float  # the grid step of the plan replaced [s]
-    plan: Plan | None
 
 
 def replan(
@@ -161,226 +146,79 @@ def replan(
         ``t_now`` outside the task or before the previous plan; a malformed ``state``; a
         plan that does not record its task.
     """
-    deadline = Deadline(time_budget)
-    src = _source(previous, robot, task)
-    t_now = _check_time(t_now, src)
     if state is None:
         raise InvalidRequestError("state: the measured state {'q', 'w'} is required", field="state")
-    q0, w0 = resolve_start_state(src.robot, state)
-    faults = src.robot.normalize_faults(faults)
-    name = method or src.method
-    chosen = get_method(name)
-    if options is None and src.plan is not None and name == src.plan.method:
-        options = _inherited_options(src.plan)
-    elif options is None and src.plan is None and name == src.method:
-        options = src.options
-    opts = chosen.options(options)
-    span = src.task.duration - t_now
-    heading = float(q0[5]) if src.heading is None else src.heading
-    warm = src.plan is not None
-    tuned = chosen.replan_options(opts, span=span, step=src.step, heading=heading, warm=warm)
-    env = Environment.parse(src.environment if environment is None else environment, "environment")
-    dyn = dynamics if dynamics is not None else shared_dynamics(src.robot)
-    require_clear_start(src.robot, t_now, q0, env)
-    ctx = PlanningContext(
-        src.robot,
-        dyn,
-        src.task,
-        _grid(src.task, t_now),
-        q0,
-        w0,
-        tuple(faults),
-        deadline,
-        env,
-        warm_start=src.plan,
-    )
-    ee0 = np.asarray(dyn.ee_position(q0)).ravel()
-    start_error = float(np.linalg.norm(ee0 - src.task.position(t_now)[0]))
+    catalogue = LocalCatalogue(dynamics)
+    deadline = Deadline(time_budget)
     try:
-        result = chosen.plan(ctx, tuned)
-    except (SolverError, InfeasibleProblemError) as exc:
-        if isinstance(exc, PlanningTimeout) or start_error <= FAR_START:
+        request, held = _request(
+            previous, t_now, state, faults, method, options, robot, task, environment, catalogue
+        )
+        return solve(request, catalogue=catalogue, previous=held, deadline=deadline)
+    except InvalidRequestError as exc:
+        if exc.field not in _ARGUMENTS:
             raise
-        raise type(exc)(  # a start far off the task is the likelier cause: say so
-            f"{exc.message} (the measured end-effector is {start_error:.4g} m from the task "
-            f"at t = {t_now:g} s, whose origin is "
-            f"{np.round(np.asarray(src.task.origin, dtype=float), 3).tolist()} m: is the "
-            "origin right?)",
-            field=exc.field,
-            result=exc.result,
-        ) from exc
-    deadline.check(f"by method {name!r}")
-    info = {
-        "t": t_now,
-        "previous": "plan" if warm else "anchor",
-        "warm_start": result.stats.get("warm_start", "n/a"),
-        "intervals": len(result.t) - 1,
-        "start_error": start_error,
-        "origin": np.asarray(src.task.origin, dtype=float).tolist(),
-        "heading": heading,
-        "options_set": sorted(set(tuned.model_fields_set) - set(opts.model_fields_set)),
-    }
-    result = replace(result, stats={**result.stats, "replan": info})
-    return finish(ctx, name, result)
+        argument = _ARGUMENTS[exc.field]
+        raise type(exc)(exc.message.replace(exc.field, argument, 1), field=argument) from exc
 
 
-def _source(previous: Plan | TaskAnchor, robot: Robot | None, task: Any) -> _Source:
-    """The robot, anchored task, method, options, environment and heading of
-    ``previous`` (``robot``, ``task``: the caller's overrides)."""
+def _request(
+    previous: Plan | TaskAnchor,
+    t_now: Any,
+    state: Any,
+    faults: Any,
+    method: str | None,
+    options: Any,
+    robot: Robot | None,
+    task: Any,
+    environment: Any,
+    catalogue: LocalCatalogue,
+) -> tuple[PlanRequest, Plan | None]:
+    """The re-plan request of :func:`replan`'s arguments, and the plan it replaces (None
+    from an anchor): what is not given is ``previous``'s."""
     if isinstance(previous, TaskAnchor):
-        bot = robot or (
-            previous.robot if isinstance(previous.robot, Robot) else load_robot(previous.robot)
-        )
-        spec = previous.task if task is None else task
-        loaded = spec if isinstance(spec, Task) else load_task(spec)
-        return _Source(
-            bot,
-            loaded.anchored(_origin(previous.origin, "previous.origin")),
-            previous.method,
-            previous.options,
-            previous.environment,
-            previous.heading,
-            float(loaded.dt),
-            None,
-        )
-    if not isinstance(previous, Plan):
+        name = method or previous.method
+        fields = {
+            "robot": catalogue.robot(robot if robot is not None else previous.robot),
+            "task": previous.task if task is None else task,
+            "options": options
+            if options is not None or name != previous.method
+            else previous.options,
+            "environment": previous.environment if environment is None else environment,
+            "replan": {"t": t_now, "origin": _origin(previous.origin), "heading": previous.heading},
+        }
+        held = None
+    elif isinstance(previous, Plan):
+        name = method or previous.method
+        spec = task if task is not None else (previous.task_spec or None)
+        if spec is None or previous.task_origin is None:
+            raise InvalidRequestError(
+                "previous: the plan does not record its task (task_spec, task_origin: a plan "
+                "file of an earlier version); pass task= and re-plan from a TaskAnchor",
+                field="previous",
+            )
+        fields = {
+            "robot": catalogue.robot(robot if robot is not None else previous.robot_name),
+            "task": spec,
+            "options": options,
+            "environment": environment,
+            "replan": {"t": t_now},
+        }
+        held = previous
+    else:
         raise InvalidRequestError(
             f"previous: must be a Plan or a TaskAnchor, got {type(previous).__name__}",
             field="previous",
         )
-    bot = robot or load_robot(previous.robot_name)
-    if bot.name != previous.robot_name or bot.n_dof != previous.q.shape[1]:
-        raise InvalidRequestError(
-            f"robot: {bot.name!r} cannot re-plan a plan of robot {previous.robot_name!r}",
-            field="robot",
-        )
-    spec = task if task is not None else (previous.task_spec or None)
-    if spec is None or previous.task_origin is None:
-        raise InvalidRequestError(
-            "previous: the plan does not record its task (task_spec, task_origin: a plan "
-            "file of an earlier version); pass task= and re-plan from a TaskAnchor",
-            field="previous",
-        )
-    loaded = spec if isinstance(spec, Task) else load_task(spec)
-    heading = (previous.stats.get("replan") or {}).get("heading")
-    return _Source(
-        bot,
-        loaded.anchored(_origin(previous.task_origin, "previous.task_origin")),
-        previous.method,
-        previous.options,
-        previous.environment,
-        float(previous.q[0, 5]) if heading is None else float(heading),
-        float(np.median(np.diff(previous.t))),
-        previous,
-    )
+    fields["options"] = python_options(name, fields["options"])
+    fields["replan"] = {k: v for k, v in fields["replan"].items() if v is not None}
+    request = python_request(**fields, method=name, start_state=state, faults=python_faults(faults))
+    return request, held
 
 
-def _origin(value: Any, field: str) -> np.ndarray:
-    origin = np.asarray(value, dtype=float)
-    if origin.shape != (3,) or not np.all(np.isfinite(origin)):
-        raise InvalidRequestError(f"{field}: must be a finite [x, y, z] position [m]", field=field)
-    return origin
-
-
-def _check_time(t_now: Any, src: _Source) -> float:
-    """``t_now`` as a float inside the task (and not before the previous plan)."""
-    number = isinstance(t_now, int | float | np.number) and not isinstance(t_now, bool)
-    if not number or not math.isfinite(float(t_now)):
-        raise InvalidRequestError(f"t_now: must be a finite time [s], got {t_now!r}", field="t_now")
-    t_now = float(t_now)
-    start = 0.0 if src.plan is None else float(src.plan.t[0])
-    end = float(src.task.duration) - MIN_REPLAN_SPAN
-    if not start - 1e-9 <= t_now <= end:
-        raise InvalidRequestError(
-            f"t_now = {t_now:.6g} s: a re-plan starts within [{start:.6g}, {end:.6g}] s "
-            f"(the plan's start to {MIN_REPLAN_SPAN:g} s before the task's end at "
-            f"{src.task.duration:.6g} s)",
-            field="t_now",
-        )
-    return max(t_now, start)
-
-
-def _grid(task: Task, t_now: float) -> np.ndarray:
-    """The task's grid from ``t_now`` to its end: steps of at most ``task.dt`` [s], at
-    least two intervals."""
-    n = max(2, math.ceil((task.duration - t_now) / task.dt - 1e-9))
-    return np.linspace(t_now, task.duration, n + 1)
-
-
-def _inherited_options(plan: Plan) -> dict[str, Any]:
-    """The options of ``plan`` without its horizon and what its own re-plan chose."""
-    chosen = set((plan.stats.get("replan") or {}).get("options_set", ())) | {"intervals"}
-    return {k: v for k, v in plan.options.items() if k not in chosen}
-
-
-def replan_request(
-    request: PlanRequest,
-    previous: Plan | None,
-    *,
-    robot: Robot | None = None,
-    dynamics: Dynamics | None = None,
-    task: Task | None = None,
-    time_budget: float | None = None,
-) -> Plan:
-    """Plan a decoded :class:`~planner.requests.PlanRequest` with a ``replan`` object
-    (the service): from ``previous``, the plan the service still holds under
-    ``replan.from``, or, when it holds none (``None``), cold from the task placed at
-    ``replan.origin`` (without it: placed so that it passes through the measured
-    end-effector position at ``replan.t``).
-
-    ``stats["replan"]`` adds ``from`` (the id) and ``held`` (False: a cold solve, the
-    service no longer held the plan). Errors name the request's fields (``replan.t``,
-    ``start_state``).
-    """
-    rp = request.replan
-    if rp is None:
-        raise InvalidRequestError("replan: the request has no replan object", field="replan")
-    bot = robot if robot is not None else load_robot(request.robot)
-    if request.actuator_limits is not None:
-        bot = bot.with_actuator_limits(request.actuator_limits)
-    loaded = task if task is not None else load_task(request.task.to_spec())
-    dyn = dynamics if dynamics is not None else shared_dynamics(bot)
-    source: Plan | TaskAnchor = (
-        previous if previous is not None else _anchor(request, bot, dyn, loaded)
-    )
+def _origin(value: Any) -> Any:
+    """A TaskAnchor's origin as a list for the request (numpy arrays included)."""
     try:
-        plan = replan(
-            source,
-            rp.t,
-            request.start_state,
-            faults=request.fault_pairs(),
-            method=request.method,
-            options=request.options,
-            time_budget=time_budget,
-            robot=bot,
-            dynamics=dyn,
-            task=loaded,
-            environment=request.environment,
-        )
-    except InvalidRequestError as exc:
-        wire = {"t_now": "replan.t", "state": "start_state", "previous": "replan.from"}
-        if exc.field not in wire:
-            raise
-        raise InvalidRequestError(exc.message, field=wire[exc.field]) from exc
-    info = {**plan.stats["replan"], "from": rp.from_, "held": previous is not None}
-    return replace(plan, stats={**plan.stats, "replan": info})
-
-
-def _anchor(request: PlanRequest, robot: Robot, dyn: Dynamics, task: Task) -> TaskAnchor:
-    """The task placed at ``replan.origin``, or through the measured end-effector
-    position at ``replan.t``."""
-    rp = request.replan
-    if rp.origin is not None:
-        origin = np.asarray(rp.origin, dtype=float)
-    else:
-        q0, _ = resolve_start_state(robot, request.start_state)
-        ee0 = np.asarray(dyn.ee_position(q0)).ravel()
-        origin = ee0 - (task.position(rp.t)[0] - task.origin)
-    return TaskAnchor(robot, task, origin, request.method, request.options, request.environment)
-
-
-def task_fingerprint(task: Task) -> str:
-    """A cheap identity of a task (name, named-task parameters, duration, step), to tell
-    a re-plan request naming another task's plan (its origin would be wrong)."""
-    params = task.spec.get("params") if "name" in task.spec else None
-    return repr((task.name, params, float(task.duration), float(task.dt)))
+        return np.asarray(value, dtype=float).tolist()
+    except (TypeError, ValueError):
+        return value

@@ -7,6 +7,11 @@ Start a service (embedded router on ``tcp/127.0.0.1:7447``)::
 
 or ``uvms-plan serve``; ask it with :class:`PlannerClient` or any Zenoh client sending
 the JSON bodies described in :mod:`service.wire` (JSON Schemas in ``service/schemas``).
+Requests are declared in :mod:`planner.requests`, replies in :mod:`service.replies`:
+a front end (the Zenoh service, a ROS 2 node) decodes into the one
+:class:`~planner.requests.PlanRequest`, hands it to :func:`planner.prepare` with its
+catalogue of what it serves (:class:`~service.catalogue.ServedCatalogue`), and encodes
+the reply from its model.
 """
 
 from service.check import check_reference
@@ -26,7 +31,7 @@ from service.errors import (
     ServiceError,
     ServiceUnreachableError,
 )
-from service.server import DEFAULT_PREFIX, PlannerServer, RequestProcessor
+from service.server import PlannerServer, RequestProcessor
 from service.wire import (
     CheckRequest,
     PlanReply,
@@ -40,7 +45,7 @@ from service.wire import (
     encode_plan_reply,
     encode_plan_request,
 )
-from service.zconfig import DEFAULT_ENDPOINT
+from service.zconfig import DEFAULT_ENDPOINT, DEFAULT_PREFIX
 
 serve = serve_main
 

@@ -39,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from models.errors import InvalidRequestError
 from models.spatial import wrap_angle
+from planner.prepare import CheckContext
 from planner.requests.environment import Environment
 from planner.violations import (
     CLEARANCE_TOL,
@@ -49,7 +50,7 @@ from planner.violations import (
 )
 from problems.allocation.closed_form import allocate_closed_form
 
-__all__ = ["KINEMATIC_TOL", "check_reference", "kinematic_defects"]
+__all__ = ["KINEMATIC_TOL", "check_context", "check_reference", "kinematic_defects"]
 
 #: Relative tolerance on the usage ratio (1 + this counts as at the limit) and on the
 #: unmet generalised force (relative to ``1 + |tau|``).
@@ -201,15 +202,38 @@ def check_reference(
             )
     if actuator_limits is not None:
         robot = robot.with_actuator_limits(actuator_limits)
-    fault_list = robot.normalize_faults(list(faults))
-    limits = np.asarray(robot.actuator_limits, dtype=np.float64)  # (p, 2)
-    E = np.asarray(robot.allocation_matrix, dtype=np.float64)  # (m, p)
-    p = E.shape[1]
     if dynamics is None:
         import models
 
         dynamics = models.Dynamics(robot)
-    env = Environment.parse(environment, "environment")
+    ctx = CheckContext(
+        robot,
+        dynamics,
+        t,
+        arrays["q"],
+        arrays["w"],
+        arrays["w_dot"],
+        robot.normalize_faults(list(faults)),
+        Environment.parse(environment, "environment"),
+    )
+    return check_context(ctx)
+
+
+def check_context(ctx: CheckContext) -> dict[str, Any]:
+    """The check of a prepared reference (:func:`planner.prepare.prepare_check`, or
+    :func:`check_reference`); returns what :func:`check_reference` documents."""
+    robot, dynamics, env, t, fault_list = (
+        ctx.robot,
+        ctx.dynamics,
+        ctx.environment,
+        ctx.t,
+        ctx.faults,
+    )
+    arrays = {"q": ctx.q, "w": ctx.w, "w_dot": ctx.w_dot}
+    K, m = t.size, robot.n_dof
+    limits = np.asarray(robot.actuator_limits, dtype=np.float64)  # (p, 2)
+    E = np.asarray(robot.allocation_matrix, dtype=np.float64)  # (m, p)
+    p = E.shape[1]
     tau = np.asarray(
         dynamics.inverse_dynamics(
             arrays["q"], arrays["w"], arrays["w_dot"], current=env.current_ned

@@ -33,8 +33,8 @@ from planner.cli._args import (
 )
 from planner.methods import method_names
 from service.plan_store import DEFAULT_MAX_BYTES, DEFAULT_MAX_PLANS
-from service.server import DEFAULT_PREFIX, PlannerServer
-from service.zconfig import DEFAULT_ENDPOINT
+from service.server import PlannerServer
+from service.zconfig import DEFAULT_ENDPOINT, DEFAULT_PREFIX
 
 __all__ = [
     "add_request_arguments",

@@ -6,9 +6,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from service import wire
 from service.plan_store import StoredPlan
 from service.redact import public_error
+from service.replies import ErrorReply
 
 __all__ = ["Outcome"]
 
@@ -49,8 +49,7 @@ class Outcome:
         """The error outcome of ``exc``, its message and field made public
         (:func:`service.redact.public_error`; ``decoding``: raised while decoding)."""
         fields = fields or {}
-        body = wire.error_body(exc, fields.get("id"))
-        body["message"], body["field"] = public_error(
-            body["message"], body["field"], decoding=decoding
-        )
-        return cls(False, wire.dumps(body), wire.wire_code(exc), fields)
+        reply = ErrorReply.of(exc, fields.get("id"))
+        message, field = public_error(reply.message, reply.field, decoding=decoding)
+        public = reply.model_copy(update={"message": message, "field": field})
+        return cls(False, public.encode(), reply.code, fields)

@@ -32,14 +32,13 @@ the plan the service sent in reply to the request ``ID``, warm-starting from it
 from __future__ import annotations
 
 import json
-import threading
-from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from models.build_cache import BuildCache
 from models.errors import InvalidRequestError
 from planner.plan_file import ARRAYS
 from planner.plan_result import Plan
@@ -60,7 +59,8 @@ _PEEK_LIMIT = 1 << 20
 @dataclass(frozen=True)
 class StoredPlan:
     """A plan as the store keeps it: ``plan`` (without metrics and most stats), the
-    task's :func:`planner.replan.task_fingerprint` and its size [bytes]."""
+    fingerprint of its task's spec (:meth:`planner.requests.TaskSpec.fingerprint`) and
+    its size [bytes]."""
 
     plan: Plan
     task_key: str
@@ -149,42 +149,26 @@ class PlanStore:
             )
         self.max_plans = int(max_plans)
         self.max_bytes = int(max_bytes)
-        self._lock = threading.Lock()
-        self._plans: OrderedDict[str, StoredPlan] = OrderedDict()
-        self._bytes = 0
+        self._plans: BuildCache[StoredPlan] = BuildCache(
+            self.max_plans, max_weight=self.max_bytes, weight=lambda entry: entry.nbytes
+        )
 
     def __len__(self) -> int:
-        with self._lock:
-            return len(self._plans)
+        return len(self._plans)
 
     @property
     def nbytes(self) -> int:
         """Bytes held (as counted, see the module notes)."""
-        with self._lock:
-            return self._bytes
+        return int(self._plans.weight)
 
     def get(self, key: str) -> StoredPlan | None:
         """The plan kept under ``key`` (now the most recently used), or None."""
-        with self._lock:
-            hit = self._plans.get(key)
-            if hit is not None:
-                self._plans.move_to_end(key)
-            return hit
+        return self._plans.find(key)
 
     def put(self, key: str, entry: StoredPlan) -> None:
         """Keep ``entry`` under ``key`` (replacing an older one), then drop the least
         recently used plans until both bounds hold."""
-        with self._lock:
-            old = self._plans.pop(key, None)
-            if old is not None:
-                self._bytes -= old.nbytes
-            if entry.nbytes > self.max_bytes or self.max_plans == 0:
-                return
-            self._plans[key] = entry
-            self._bytes += entry.nbytes
-            while len(self._plans) > self.max_plans or self._bytes > self.max_bytes:
-                _, dropped = self._plans.popitem(last=False)
-                self._bytes -= dropped.nbytes
+        self._plans.put(key, entry)
 
     def serve(self, kind: str, payload: bytes, run: Callable[[StoredPlan | None], Any]) -> Any:
         """``run(previous)`` for one request body, with the plan its ``replan.from``

@@ -2,9 +2,11 @@
 
 The server (:mod:`service.server`) hands each body to a processor, on a thread of its
 pool or in a worker process (one processor per process, :mod:`service.workers`).
-A processor caches robots, their dynamics and named tasks, decodes the request with the
-declared models (:mod:`planner.requests`), plans or checks it within its time budget, and
-encodes the reply; it never raises: errors become error outcomes.
+A processor decodes the request once into its declared model (:mod:`planner.requests`),
+prepares it against the robots and tasks it serves (its
+:class:`~service.catalogue.ServedCatalogue`, :func:`planner.prepare`), plans or checks it
+within its time budget (:func:`planner.solve_context`) and encodes the reply from its
+model (:mod:`service.replies`); it never raises: errors become error outcomes.
 
 Time budget
 -----------
@@ -25,61 +27,50 @@ the deadline it is given.
 
 Re-plans
 --------
-A request with ``replan`` is planned by :func:`planner.replan.replan_request` from the
-plan its ``replan.from`` names, which the caller hands to :meth:`RequestProcessor.process`
-(``previous``: the store lives in the server process, :mod:`service.plan_store`); the
-outcome of every successful plan with an ``id`` carries the plan to keep (``keep``).
+A request with ``replan`` is prepared with the plan its ``replan.from`` names, which the
+caller hands to :meth:`RequestProcessor.process` (``previous``: the store lives in the
+server process, :mod:`service.plan_store`); the outcome of every successful plan with an
+``id`` carries the plan to keep (``keep``).
 
 Numerical warnings
 ------------------
-Floating-point events (overflow, invalid value, division by zero) of a request are
-counted (``np.errstate(call=...)``, per request and thread), not printed; a worker
-process (one request at a time) also counts any other ``RuntimeWarning``. The count is in
-the request's log line (``numerical_warnings=37``).
+Counted per request (:class:`service.numerics.NumericalWarnings`) into its log line.
 """
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import math
 import threading
 import time
-import warnings
-from collections import Counter, OrderedDict
 from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-
-import models
 import planner
-from models import json_codec
 from models.declared import fmt
 from models.errors import InvalidRequestError, PlanningTimeout, UnknownNameError
-from models.json_codec import canonical
 from planner.methods.base import CostEstimate
-from planner.replan import replan_request, task_fingerprint
+from planner.methods.context import Deadline, PlanningContext
+from planner.prepare import prepare_check
 from planner.requests import MAX_PLANNING_TIME
 from service import wire
+from service.catalogue import ServedCatalogue
+from service.check import check_context
+from service.numerics import NumericalWarnings
 from service.outcome import Outcome
 from service.plan_store import StoredPlan
+from service.replies import CheckReply, PlanReplyBody, RobotsReply, TasksReply
 
-__all__ = [
-    "Outcome",
-    "RequestProcessor",
-]
+__all__ = ["Outcome", "RequestProcessor"]
 
 log = logging.getLogger(__name__)
 
-_TASK_CACHE_SIZE = 64
-
 
 class RequestProcessor:
-    """Answers request bodies without Zenoh; caches robots, dynamics and named tasks.
+    """Answers request bodies without Zenoh, against the robots and tasks it serves.
 
-    One instance per server (thread pool) or per worker process (process pool); the
-    caches are per instance, guarded by locks (workers share them).
+    One instance per server (thread pool) or per worker process (process pool); its
+    catalogue's caches are shared by its threads.
 
     Parameters
     ----------
@@ -92,7 +83,7 @@ class RequestProcessor:
         Longest task accepted [s].
     max_intervals
         Most planning grid intervals (``duration / dt``) accepted. Both guard the problem
-        size before any solver is built.
+        size before any grid is laid or solver built.
     limits
         Wire size limits.
     serialize_gil_bound
@@ -122,27 +113,19 @@ class RequestProcessor:
                 field="default_planning_time",
             )
         self.default_planning_time = float(min(default_planning_time, MAX_PLANNING_TIME))
-        self.max_task_duration = float(max_task_duration)
-        self.max_intervals = int(max_intervals)
+        self.catalogue = ServedCatalogue(robots, max_task_duration, max_intervals)
         self.limits = limits
-        self.robot_sources = list(robots) if robots is not None else None
-        self._lock = threading.Lock()
-        self._robots: dict[str, Any] = {}  # source -> Robot
-        self._names: dict[str, str] | None = None  # name -> source
-        self._dynamics: dict[str, Any] = {}  # name -> Dynamics
-        self._build_locks: dict[str, threading.Lock] = {}
-        self._tasks: OrderedDict[str, Any] = OrderedDict()  # canonical spec -> Task
         self.serialize_gil_bound = bool(serialize_gil_bound)
-        self._gil_bound = threading.Lock()  # one closed-form plan at a time (see above)
+        self._gil_bound = threading.Lock()  # one GIL-bound plan at a time (see above)
         self.capture_warnings = bool(capture_warnings)
 
     def settings(self) -> dict[str, Any]:
         """Constructor arguments (to build the same processor in a worker process)."""
         return {
-            "robots": self.robot_sources,
+            "robots": self.catalogue.sources,
             "default_planning_time": self.default_planning_time,
-            "max_task_duration": self.max_task_duration,
-            "max_intervals": self.max_intervals,
+            "max_task_duration": self.catalogue.max_task_duration,
+            "max_intervals": self.catalogue.max_intervals,
             "limits": self.limits,
             "serialize_gil_bound": self.serialize_gil_bound,
             "capture_warnings": self.capture_warnings,
@@ -161,81 +144,14 @@ class RequestProcessor:
 
         sizes = named_task_intervals()
         for name in self.robot_names():
-            self.dynamics(name)
+            robot = self.catalogue.robot(name)
+            self.catalogue.dynamics(robot)
             for N in sizes:
-                TrajectoryNLP.build(self.robot(name), N)
-
-    # ----------------------------------------------------------------- caches
-    def _load(self, source: str) -> Any:
-        with self._lock:
-            hit = self._robots.get(source)
-        if hit is None:
-            robot = models.load_robot(source)
-            with self._lock:
-                hit = self._robots.setdefault(source, robot)
-        return hit
-
-    def _allowed(self) -> dict[str, str]:
-        if self.robot_sources is None:
-            return {n: n for n in models.list_robots()}
-        if self._names is None:
-            names = {self._load(src).name: src for src in self.robot_sources}
-            with self._lock:
-                self._names = names
-        return self._names
+                TrajectoryNLP.build(robot, N)
 
     def robot_names(self) -> list[str]:
         """Names of the robots served."""
-        return sorted(self._allowed())
-
-    def robot(self, name: str) -> Any:
-        """The cached ``models.Robot`` of a served name.
-
-        Raises
-        ------
-        UnknownNameError
-            Not one of :meth:`robot_names`.
-        """
-        allowed = self._allowed()
-        if name not in allowed:
-            raise UnknownNameError(
-                f"robot {name!r} is not served here; robots: {sorted(allowed)}", field="robot"
-            )
-        return self._load(allowed[name])
-
-    def dynamics(self, name: str) -> Any:
-        """The cached ``models.Dynamics`` of a served robot (built once per robot)."""
-        robot = self.robot(name)
-        with self._lock:
-            hit = self._dynamics.get(name)
-            lock = self._build_locks.setdefault(name, threading.Lock())
-        if hit is not None:
-            return hit
-        with lock:  # one build per robot even when several workers ask at once
-            with self._lock:
-                hit = self._dynamics.get(name)
-            if hit is None:
-                hit = models.Dynamics(robot)
-                with self._lock:
-                    self._dynamics[name] = hit
-        return hit
-
-    def task(self, spec: str | dict[str, Any]) -> Any:
-        """``planner.load_task(spec)``; named tasks are cached (LRU of 64 by name+params)."""
-        if isinstance(spec, dict) and "name" not in spec:
-            return planner.load_task(spec)  # waypoints / samples: not cached
-        key = canonical(spec)
-        with self._lock:
-            hit = self._tasks.get(key)
-            if hit is not None:
-                self._tasks.move_to_end(key)
-                return hit
-        task = planner.load_task(spec)
-        with self._lock:
-            self._tasks[key] = task
-            while len(self._tasks) > _TASK_CACHE_SIZE:
-                self._tasks.popitem(last=False)
-        return task
+        return self.catalogue.robot_names()
 
     # ----------------------------------------------------------------- requests
     def process(
@@ -266,83 +182,47 @@ class RequestProcessor:
         received = time.monotonic() if received is None else received
         fields: dict[str, Any] = {"id": None, "robot": None, "task": None, "method": None}
         kept: list[StoredPlan] = []
-        events: Counter[str] = Counter()
-        caught: list[warnings.WarningMessage] = []
+        counted = NumericalWarnings(self.capture_warnings)
         try:
-            catch = warnings.catch_warnings(record=True) if self.capture_warnings else None
-            with (
-                np.errstate(divide="call", over="call", invalid="call", call=_counter(events)),
-                catch if catch is not None else contextlib.nullcontext([]) as caught,
-            ):
-                if catch is not None:
-                    warnings.simplefilter("always", RuntimeWarning)
-                body = self._answer(kind, payload, received, fields, previous, kept)
+            with counted:
+                if kind == "plan":
+                    body = self._plan(payload, received, fields, previous, kept)
+                elif kind == "check":
+                    body = self._check(payload, received, fields)
+                elif kind == "robots":
+                    body = RobotsReply.of(map(self.catalogue.robot, self.robot_names())).encode()
+                elif kind == "tasks":
+                    body = TasksReply.of(planner.list_tasks(), planner.method_names()).encode()
+                else:
+                    raise UnknownNameError(f"unknown query {kind!r}")
         except Exception as exc:
             if wire.wire_code(exc) == "internal":
                 log.exception("internal error on %s request id=%s", kind, fields["id"])
             decoding = fields["robot"] is None  # set right after a request is decoded
-            return Outcome.error(exc, _count_warnings(fields, events, caught), decoding=decoding)
-        fields = _count_warnings(fields, events, caught)
-        return Outcome(True, body, "ok", fields, kept[0] if kept else None)
-
-    def _answer(
-        self,
-        kind: str,
-        payload: bytes,
-        received: float,
-        fields: dict[str, Any],
-        previous: StoredPlan | None = None,
-        kept: list[StoredPlan] | None = None,
-    ) -> bytes:
-        if kind == "plan":
-            return self._plan(payload, received, fields, previous, kept)
-        if kind == "check":
-            return self._check(payload, received, fields)
-        if kind == "robots":
-            return wire.dumps(self.robots_body())
-        if kind == "tasks":
-            return wire.dumps(self.tasks_body())
-        raise UnknownNameError(f"unknown query {kind!r}")
+            return Outcome.error(exc, counted.into(fields), decoding=decoding)
+        return Outcome(True, body, "ok", counted.into(fields), kept[0] if kept else None)
 
     def _plan(
         self,
         payload: bytes,
         received: float,
         fields: dict[str, Any],
-        previous: StoredPlan | None = None,
-        kept: list[StoredPlan] | None = None,
+        previous: StoredPlan | None,
+        kept: list[StoredPlan],
     ) -> bytes:
+        """Decode, prepare, admit, plan and encode one plan request (one pass down)."""
         req = wire.decode_plan_request(payload, limits=self.limits)
         fields.update(id=req.id, robot=req.robot, task=req.task_label, method=req.method)
-        robot = self.robot(req.robot)
-        budget = req.allowed_planning_time or self.default_planning_time
-        task = self.task(req.task.to_spec())
-        key = task_fingerprint(task)
+        task_key = req.task.fingerprint()
+        held = None
         if req.replan is not None and previous is not None:
-            previous.check(req.robot, key, req.replan.from_)
-        duration, dt = float(task.duration), float(task.dt)
-        if not duration <= self.max_task_duration:
-            raise InvalidRequestError(
-                f"task duration {fmt(duration)} s exceeds this service's limit of "
-                f"{fmt(self.max_task_duration)} s",
-                field="task",
-            )
-        if not duration / dt <= self.max_intervals:
-            raise InvalidRequestError(
-                f"task grid of {fmt(duration / dt)} intervals (duration {fmt(duration)} s, dt "
-                f"{fmt(dt)} s) exceeds this service's limit of {self.max_intervals}",
-                field="task",
-            )
-        method = planner.get_method(req.method)
-        opts = method.options(req.options)
-        span = duration if req.replan is None else max(duration - req.replan.t, 0.0)
-        cost = method.cost(robot, span, dt, opts)
-        self._refuse_unaffordable(cost, span, dt, budget, received)
-        reserve = cost.reserve  # kept back from the method's deadline (module notes)
-        dynamics = self.dynamics(req.robot)
-        serialize = self.serialize_gil_bound and method.holds_gil
-        wait = budget - (time.monotonic() - received)
-        if serialize and not (wait > 0.0 and self._gil_bound.acquire(timeout=wait)):
+            previous.check(req.robot, task_key, req.replan.from_)
+            held = previous.plan
+        budget = req.allowed_planning_time or self.default_planning_time
+        ctx = planner.prepare(req, catalogue=self.catalogue, previous=held)
+        serialize = self.serialize_gil_bound and ctx.method.holds_gil
+        reserve = self._admit(ctx, budget, received)
+        if serialize and not self._gil_bound.acquire(timeout=max(_left(budget, received), 0.0)):
             raise PlanningTimeout(
                 f"allowed_planning_time = {fmt(budget)} s ran out waiting for a closed-form "
                 f"planner ({time.monotonic() - received:.3f} s after receipt)",
@@ -350,26 +230,14 @@ class RequestProcessor:
             )
         try:
             started = time.monotonic()
-            remaining = budget - (started - received)
-            if remaining - reserve <= 0.0:
+            remaining = _left(budget, received) - reserve  # kept back (module notes)
+            if remaining <= 0.0:
                 raise PlanningTimeout(
                     f"allowed_planning_time = {fmt(budget)} s ran out before planning started "
                     f"({started - received:.3f} s after receipt)",
                     field="allowed_planning_time",
                 )
-            if req.replan is None:
-                plan = planner.plan_request(
-                    req, robot=robot, dynamics=dynamics, task=task, time_budget=remaining - reserve
-                )
-            else:
-                plan = replan_request(
-                    req,
-                    None if previous is None else previous.plan,
-                    robot=robot,
-                    dynamics=dynamics,
-                    task=task,
-                    time_budget=remaining - reserve,
-                )
+            plan = planner.solve_context(ctx.with_deadline(Deadline(remaining)))
         finally:
             if serialize:
                 self._gil_bound.release()
@@ -380,25 +248,25 @@ class RequestProcessor:
                 f"allowed_planning_time = {fmt(budget)} s",
                 field="allowed_planning_time",
             )
-        if req.id is not None and kept is not None:
-            kept.append(StoredPlan.of(plan, key))
+        if req.id is not None:
+            kept.append(StoredPlan.of(plan, task_key))
         timing = {"queue": started - received, "plan": done - started}
         timing["total"] = time.monotonic() - received
-        return wire.encode_plan_reply(plan, request_id=req.id, timing=timing)
+        return PlanReplyBody.of(plan, req.id, timing).encode()
 
     @staticmethod
-    def _refuse_unaffordable(
-        cost: CostEstimate, span: float, dt: float, budget: float, received: float
-    ) -> None:
-        """Refuse a request that cannot be planned in the time left (``span`` [s]: the
-        time the plan covers, the rest of the task for a re-plan).
+    def _admit(ctx: PlanningContext, budget: float, received: float) -> float:
+        """The time to keep back from the method's deadline (its cost's ``reserve``), or
+        a refusal of a request that cannot be planned in the time left.
 
         Raises
         ------
         PlanningTimeout
             The method's lower bound of its cost exceeds the time left.
         """
-        left = budget - (time.monotonic() - received)
+        span, dt = float(ctx.t[-1] - ctx.t[0]), float(ctx.task.dt)
+        cost: CostEstimate = ctx.method.cost(ctx.robot, span, dt, ctx.options)
+        left = _left(budget, received)
         if cost.least > left:
             raise PlanningTimeout(
                 f"refused: this plan takes at least {fmt(cost.least)} s ({fmt(span)} s of "
@@ -408,91 +276,25 @@ class RequestProcessor:
                 "the task's dt",
                 field="allowed_planning_time",
             )
+        return cost.reserve
 
     def _check(self, payload: bytes, received: float, fields: dict[str, Any]) -> bytes:
-        from service.check import check_reference
-
+        """Decode, prepare, check and encode one check request."""
         req = wire.decode_check_request(payload, limits=self.limits)
-        ref = req.reference
-        fields.update(id=req.id, robot=req.robot, task=f"reference[{ref.t.size}]", method="check")
-        robot = self.robot(req.robot)
-        if ref.q.shape[1] != robot.n_dof:
-            raise InvalidRequestError(
-                f"reference.q has {ref.q.shape[1]} columns; robot {robot.name!r} has "
-                f"n_dof = {robot.n_dof}",
-                field="reference.q",
-            )
-        dynamics = self.dynamics(req.robot)
-        started = time.monotonic()
-        result = check_reference(
-            robot,
-            ref.t,
-            ref.q,
-            ref.w,
-            ref.w_dot,
-            faults=req.fault_pairs(),
-            actuator_limits=req.actuator_limits,
-            dynamics=dynamics,
-            environment=req.environment,
+        fields.update(
+            id=req.id, robot=req.robot, task=f"reference[{req.reference.t.size}]", method="check"
         )
+        ctx = prepare_check(req, catalogue=self.catalogue)
+        started = time.monotonic()
+        result = check_context(ctx)
         done = time.monotonic()
-        body: dict[str, Any] = {"schema": wire.CHECK_REPLY, "id": req.id, "robot": robot.name}
-        for key, value in result.items():
-            body[key] = wire.encode_array(value) if key in ("tau", "F", "unmet") else value
-        body["timing"] = {
-            "queue": started - received,
-            "check": done - started,
-            "total": time.monotonic() - received,
-        }
-        return wire.dumps(body)
-
-    def robots_body(self) -> dict[str, Any]:
-        """The ``robots-reply/1`` body: name, sizes, actuators and limits per robot."""
-        robots = []
-        for name in self.robot_names():
-            r = self.robot(name)
-            robots.append(
-                {
-                    "name": r.name,
-                    "n_dof": int(r.n_dof),
-                    "n_actuators": int(r.n_actuators),
-                    "dof_names": list(r.dof_names),
-                    "actuator_names": list(r.actuator_names),
-                    "actuator_limits": json_codec.to_json(r.actuator_limits),
-                    "home_q": json_codec.to_json(r.home_q),
-                }
-            )
-        return {"schema": wire.ROBOTS_REPLY, "robots": robots}
-
-    def tasks_body(self) -> dict[str, Any]:
-        """The ``tasks-reply/1`` body: the named tasks and the planning methods."""
-        return {
-            "schema": wire.TASKS_REPLY,
-            "tasks": list(planner.list_tasks()),
-            "methods": list(planner.method_names()),
-        }
+        timing = {"queue": started - received, "check": done - started}
+        timing["total"] = time.monotonic() - received
+        return CheckReply.of(
+            result, robot=ctx.robot.name, request_id=req.id, timing=timing
+        ).encode()
 
 
-def _counter(events: Counter[str]) -> Any:
-    """A numpy error callback counting each floating-point event by kind."""
-
-    def count(kind: str, _flag: int) -> None:
-        events[kind] += 1
-
-    return count
-
-
-def _count_warnings(
-    fields: dict[str, Any], events: Counter[str], caught: list[warnings.WarningMessage] | None
-) -> dict[str, Any]:
-    """``fields`` with ``numerical_warnings`` (floating-point events + RuntimeWarnings);
-    other warnings caught are logged once each, as text."""
-    n = sum(events.values())
-    for w in caught or ():
-        if issubclass(w.category, RuntimeWarning):
-            n += 1
-        else:
-            log.warning("%s: %s", w.category.__name__, w.message)
-    if n:
-        fields["numerical_warnings"] = n
-    return fields
+def _left(budget: float, received: float) -> float:
+    """Seconds left [s] of a budget counted from ``received`` (``time.monotonic()``)."""
+    return budget - (time.monotonic() - received)

@@ -13,10 +13,8 @@ Errors are Zenoh error replies (``reply.err``) with an ``error/1`` JSON body.
 
 Threading
 ---------
-Zenoh runs each queryable's callback on its own thread, one query at a time, so the
-callback only checks the payload size, takes a slot of the bounded queue and hands the
-work to a pool; the ``Query`` is answered from there and then finalised (``with
-query:``), otherwise Zenoh would keep the client waiting until its timeout. With all
+Each query's life, from Zenoh's callback thread to its reply, is
+:class:`~service.queries.QueryDesk`'s: a bounded queue in front of a pool; with all
 ``workers + queue_size`` slots taken the reply is an immediate ``busy`` error.
 
 Two pools (``executor=``, :class:`~service.workers.WorkerPool`):
@@ -48,35 +46,30 @@ from __future__ import annotations
 
 import logging
 import math
-import threading
 import time
-from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from concurrent.futures import Future
 from typing import Any
 
 import zenoh
 
-from models.declared import fmt
 from models.errors import InvalidRequestError, UnknownNameError
 from planner.methods import method_names
 from service import wire
-from service.errors import ServiceBusyError, ServiceError
+from service.errors import ServiceError
 from service.plan_store import DEFAULT_MAX_BYTES, DEFAULT_MAX_PLANS, PlanStore
 from service.processor import Outcome, RequestProcessor
+from service.queries import INFO_KINDS, QUEUED_KINDS, QueryDesk
+from service.replies import StatusReply
 from service.workers import EXECUTORS, WorkerPool
-from service.zconfig import ConfigLike, server_config
+from service.zconfig import DEFAULT_PREFIX, ConfigLike, server_config
 
 __all__ = ["DEFAULT_PREFIX", "Outcome", "PlannerServer", "RequestProcessor"]
 
 log = logging.getLogger(__name__)
 
-DEFAULT_PREFIX = "uvms/planner"
-_JSON = zenoh.Encoding.APPLICATION_JSON
 #: Bytes a message may exceed the body limit by and still reach the size check [bytes].
 _MESSAGE_MARGIN = 1 << 20
-_QUEUED_KINDS = ("plan", "check")
-_INFO_KINDS = ("robots", "tasks", "status")
 
 
 def _version() -> str:
@@ -191,11 +184,7 @@ class PlannerServer:
             listen=listen,
             max_message_size=limits.max_payload_bytes + _MESSAGE_MARGIN,
         )
-        self._slots = threading.BoundedSemaphore(self.workers + self.queue_size)
-        self._state_lock = threading.Lock()
-        self._in_flight = 0  # accepted, not yet answered
-        self._counts: Counter[str] = Counter()
-        self._closing = threading.Event()
+        self.desk = QueryDesk(limits, self.workers, self.queue_size, self.process, self._submit)
         self._started_at: float | None = None
         self._pool: WorkerPool | None = None
         self._session: zenoh.Session | None = None
@@ -227,12 +216,12 @@ class PlannerServer:
             self._pool = None
             raise ServiceError(f"cannot open the Zenoh session: {exc}") from None
         self._session = session
-        self._closing.clear()
+        self.desk.closing.clear()
         self._started_at = time.monotonic()
         try:
-            for kind in (*_QUEUED_KINDS, *_INFO_KINDS):
+            for kind in (*QUEUED_KINDS, *INFO_KINDS):
                 self._declared.append(
-                    session.declare_queryable(f"{self.prefix}/{kind}", self._callback(kind))
+                    session.declare_queryable(f"{self.prefix}/{kind}", self.desk.callback(kind))
                 )
             self._declared.append(
                 session.liveliness().declare_token(f"{self.prefix}/alive/{session.zid()}")
@@ -258,7 +247,7 @@ class PlannerServer:
         """
         if self._session is None:
             return
-        self._closing.set()
+        self.desk.closing.set()
         for entity in reversed(self._declared):
             try:
                 entity.undeclare()
@@ -286,85 +275,38 @@ class PlannerServer:
     # ----------------------------------------------------------------- info
     def status(self) -> dict[str, Any]:
         """The ``status-reply/1`` body: version, uptime [s], queue and request counts."""
-        with self._state_lock:
-            in_flight, counts = self._in_flight, dict(self._counts)
+        return self.status_reply().as_json()
+
+    def status_reply(self) -> StatusReply:
+        """The :class:`~service.replies.StatusReply` of this service now."""
+        in_flight, counts = self.desk.tally()
         pool = self._pool
         running = pool.running if pool is not None else 0
         uptime = 0.0 if self._started_at is None else time.monotonic() - self._started_at
-        return {
-            "schema": wire.STATUS_REPLY,
-            "version": _version(),
-            "prefix": self.prefix,
-            "zenoh_id": str(self._session.zid()) if self._session is not None else None,
-            "uptime": uptime,
-            "executor": self.executor,
-            "workers": self.workers,
-            "queue_size": self.queue_size,
-            "running": running,
-            "queued": max(0, in_flight - running),
-            "counts": counts,
-            "robots": self.processor.robot_names(),
-            "methods": list(method_names()),
-        }
+        return StatusReply.of(
+            version=_version(),
+            prefix=self.prefix,
+            zenoh_id=str(self._session.zid()) if self._session is not None else None,
+            uptime=uptime,
+            executor=self.executor,
+            workers=self.workers,
+            queue_size=self.queue_size,
+            running=running,
+            queued=max(0, in_flight - running),
+            counts=counts,
+            robots=self.processor.robot_names(),
+            methods=list(method_names()),
+        )
 
     def process(self, kind: str, payload: bytes, received: float | None = None) -> Outcome:
         """Answer one request body in this thread, without Zenoh (tests, embedding)."""
         if kind == "status":
-            return Outcome(True, wire.dumps(self.status()), "ok", {})
+            return Outcome(True, self.status_reply().encode(), "ok", {})
         return self.store.serve(
             kind,
             payload,
             lambda previous: self.processor.process(kind, payload, received, previous),
         )
-
-    # ----------------------------------------------------------------- zenoh side
-    def _callback(self, kind: str) -> Callable[[zenoh.Query], None]:
-        def on_query(query: zenoh.Query) -> None:
-            received = time.monotonic()
-            try:
-                self._dispatch(kind, query, received)
-            except Exception:  # never let an exception escape into Zenoh's thread
-                log.exception("dispatch failed for %s", kind)
-                exc = ServiceError("internal error while dispatching; see the server log")
-                self._finish(kind, query, Outcome.error(exc), received)
-
-        return on_query
-
-    def _dispatch(self, kind: str, query: zenoh.Query, received: float) -> None:
-        zbytes = query.payload
-        size = 0 if zbytes is None else len(zbytes)
-        if size > self.limits.max_payload_bytes:
-            exc = InvalidRequestError(
-                f"payload of {fmt(size / 2**20)} MiB exceeds the limit of "
-                f"{fmt(self.limits.max_payload_bytes / 2**20)} MiB"
-            )
-            self._finish(kind, query, Outcome.error(exc), received)
-            return
-        payload = b"" if zbytes is None else zbytes.to_bytes()
-        if kind in _INFO_KINDS:  # cheap: answered on the callback thread
-            self._finish(kind, query, self.process(kind, payload, received), received)
-            return
-        if self._closing.is_set() or not self._slots.acquire(blocking=False):
-            reason = (
-                "shutting down"
-                if self._closing.is_set()
-                else f"all {self.workers} workers busy and {self.queue_size} requests queued"
-            )
-            self._finish(
-                kind,
-                query,
-                Outcome.error(ServiceBusyError(f"service busy: {reason}; retry later")),
-                received,
-            )
-            return
-        with self._state_lock:
-            self._in_flight += 1
-        try:
-            future = self._submit(kind, payload, received)
-        except RuntimeError:  # the pool shut down between the check and the submit
-            self._done(kind, query, received, None)
-            return
-        future.add_done_callback(lambda f: self._done(kind, query, received, f))
 
     def _submit(self, kind: str, payload: bytes, received: float) -> Future:
         pool = self._pool
@@ -375,56 +317,3 @@ class PlannerServer:
     def worker_pids(self) -> list[int]:
         """Process ids of the live worker processes (empty with ``executor="thread"``)."""
         return self._pool.pids() if self._pool is not None else []
-
-    def _done(self, kind: str, query: zenoh.Query, received: float, future: Future | None) -> None:
-        try:
-            if future is None or future.cancelled():
-                outcome = Outcome.error(
-                    ServiceBusyError("service busy: shutting down; retry later")
-                )
-            elif future.exception() is not None:
-                exc = future.exception()
-                log.error("worker failed on %s: %r", kind, exc)
-                outcome = Outcome.error(
-                    ServiceError(f"the worker failed ({type(exc).__name__}); see the server log")
-                )
-            else:
-                outcome = future.result()
-            self._finish(kind, query, outcome, received)
-        finally:
-            with self._state_lock:
-                self._in_flight -= 1
-            self._slots.release()
-
-    def _finish(self, kind: str, query: zenoh.Query, outcome: Outcome, received: float) -> None:
-        with self._state_lock:  # before the reply, so a following status query sees it
-            self._counts[outcome.code] += 1
-        self._reply(query, outcome)
-        elapsed = time.monotonic() - received
-        f = outcome.fields
-        level = logging.DEBUG if kind in _INFO_KINDS and outcome.ok else logging.INFO
-        warned = f.get("numerical_warnings")
-        log.log(
-            level,
-            "%s id=%s robot=%s task=%s method=%s status=%s time=%.3fs%s",
-            kind,
-            f.get("id"),
-            f.get("robot"),
-            f.get("task"),
-            f.get("method"),
-            outcome.code,
-            elapsed,
-            f" numerical_warnings={warned}" if warned else "",
-        )
-
-    @staticmethod
-    def _reply(query: zenoh.Query, outcome: Outcome) -> None:
-        try:
-            with query:  # finalise: the client's get completes only then
-                if outcome.ok:
-                    # the congestion control of a reply follows the query's (clients: BLOCK)
-                    query.reply(query.key_expr, outcome.body, encoding=_JSON)
-                else:
-                    query.reply_err(outcome.body, encoding=_JSON)
-        except zenoh.ZError as exc:  # e.g. the session closed under us
-            log.warning("could not reply: %s", exc)

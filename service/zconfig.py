@@ -37,6 +37,7 @@ from models.errors import InvalidRequestError
 
 __all__ = [
     "DEFAULT_ENDPOINT",
+    "DEFAULT_PREFIX",
     "MESSAGE_SIZE_KEY",
     "client_config",
     "load_config",
@@ -45,6 +46,8 @@ __all__ = [
 
 #: Where the embedded router listens, and where clients connect, by default.
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+#: The key-space prefix of a service by default (``<prefix>/plan``, ``<prefix>/check``, ...).
+DEFAULT_PREFIX = "uvms/planner"
 
 #: Zenoh's configuration key for the largest message a session receives [bytes].
 MESSAGE_SIZE_KEY = "transport/link/rx/max_message_size"

@@ -24,7 +24,7 @@ from pydantic.fields import FieldInfo
 from models.errors import InvalidRequestError
 from planner.methods.registry import get_method
 from planner.requests import common as C
-from planner.requests.tasks import NAMED_TASKS
+from planner.requests.named_tasks import NAMED_TASKS
 
 #: Robots the strategies plan for: name -> (n_dof, n_actuators).
 ROBOTS = {"paper-uvms": (9, 11), "odin": (6, 8)}

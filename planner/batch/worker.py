@@ -1,34 +1,37 @@
 """The job function of ``uvms-plan batch``: one plan request in, one outcome dict out.
 
-It runs in a worker process (local pool or Dask worker). Robots and their
-:class:`models.Dynamics` are cached per process (``functools.lru_cache``: workers are
-processes, so nothing is shared between them), so the CasADi functions are built once
-per worker and reused by every job it runs.
+It runs in a worker process (local pool or Dask worker): the job's request is decoded
+once (:func:`decode_job_request`) and solved (:func:`planner.solve`). Robot files and
+the robots' :class:`models.Dynamics` are cached per process
+(:class:`~models.build_cache.BuildCache`, :func:`models.dynamics_cache.shared_dynamics`:
+workers are processes, so nothing is shared between them), so the CasADi functions are
+built once per worker and reused by every job it runs.
 """
 
 from __future__ import annotations
 
-import functools
 import os
 import socket
 import time
 from typing import Any
 
+from models.build_cache import BuildCache
 from models.errors import UVMSPlannerError
+from models.robot import Robot
+from models.robot_file import load_robot
+from planner.catalogue import LocalCatalogue
 from planner.requests import PlanRequest
+from planner.solve import solve
 
 __all__ = ["decode_job_request", "plan_job"]
 
-_PLACEHOLDER_ROBOT = "robot-file"
+#: Where a job's robot and task come from: presets by name (the robots of a worker
+#: process's jobs and their dynamics are built once per description).
+_CATALOGUE = LocalCatalogue()
 
 
-@functools.lru_cache(maxsize=8)
-def _robot_and_dynamics(robot: str) -> tuple[Any, Any]:
-    """``(Robot, Dynamics)`` for a preset name or robot file path, built once per process."""
-    import models
-
-    rob = models.load_robot(robot)
-    return rob, models.Dynamics(rob)
+#: Robots (by preset name or file path) of the jobs this worker process ran lately.
+_ROBOTS: BuildCache[Robot] = BuildCache(8)
 
 
 def _is_robot_path(robot: Any) -> bool:
@@ -36,24 +39,24 @@ def _is_robot_path(robot: Any) -> bool:
 
 
 def decode_job_request(request: dict) -> PlanRequest:
-    """Validate a plan request (:class:`planner.requests.PlanRequest`).
+    """Validate a plan request (:class:`planner.requests.PlanRequest`), as the service does.
 
     Offline batches may also name a robot file (a path ending in ``.toml``), which the
-    service refuses: the path is set aside during validation and restored after.
+    service refuses: it is loaded here (once per worker process) and the request holds
+    the robot itself.
 
     Raises
     ------
     InvalidRequestError
         The request is malformed (unknown keys, wrong types, bad values).
+    RobotDescriptionError
+        The robot file is not a valid robot description.
     """
     body = dict(request)
-    path = body.get("robot") if _is_robot_path(body.get("robot")) else None
-    if path is not None:
-        body["robot"] = _PLACEHOLDER_ROBOT
-    decoded = PlanRequest.parse(body, "")
-    if path is not None:
-        decoded = decoded.model_copy(update={"robot": path})
-    return decoded
+    path = body.get("robot")
+    if _is_robot_path(path):
+        body["robot"] = _ROBOTS.get(path, lambda: load_robot(path))
+    return PlanRequest.parse(body, "")
 
 
 def plan_job(job_id: str, request: dict) -> dict[str, Any]:
@@ -73,14 +76,10 @@ def plan_job(job_id: str, request: dict) -> dict[str, Any]:
         "error": {"code", "message", "field"} | None, "plan_time": s, "worker": host:pid}``.
         ``plan_time`` [s] is the wall time of decoding + planning inside the worker.
     """
-    import planner
-
     t0 = time.perf_counter()
     worker = f"{socket.gethostname()}:{os.getpid()}"
     try:
-        req = decode_job_request(request)
-        robot, dyn = _robot_and_dynamics(req.robot)
-        plan = planner.plan_request(req, robot=robot, dynamics=dyn)
+        plan = solve(decode_job_request(request), catalogue=_CATALOGUE)
     except UVMSPlannerError as exc:
         error = exc.to_dict()
     except Exception as exc:

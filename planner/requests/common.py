@@ -13,7 +13,7 @@ from typing import Annotated, Any
 from pydantic import Field, PlainValidator, WithJsonSchema
 
 from models import ranges as _robot_ranges
-from models.declared import HERE, KEY_RE, NAME_RE, Key, custom_error, fmt, full_match
+from models.declared import HERE, KEY_RE, NAME_RE, Float, Key, custom_error, fmt, full_match
 
 __all__ = [
     "MAX_ACCELERATION",
@@ -36,9 +36,14 @@ __all__ = [
     "MIN_SPACING",
     "MIN_STEP",
     "ActuatorRef",
+    "Duration",
+    "Offset",
     "OptionValue",
     "Params",
     "RequestId",
+    "Size",
+    "Step",
+    "Time",
 ]
 
 #: Most time samples in a ``samples`` task or a checked reference.
@@ -86,6 +91,24 @@ MAX_ACCELERATION = 1e4
 MAX_FORCE = _robot_ranges.MAX_ACTUATOR_LIMIT
 #: Smallest ``max - min`` of an actuator's limits [N or N m].
 MIN_LIMIT_SPAN = _robot_ranges.MIN_LIMIT_SPAN
+
+#: A planning step [s].
+Step = Annotated[Float, Field(ge=MIN_STEP, le=MAX_TIME)]
+#: A period, duration or move time [s].
+Duration = Annotated[Float, Field(ge=MIN_SPACING, le=MAX_TIME)]
+#: A time that may be zero [s].
+Time = Annotated[Float, Field(ge=0.0, le=MAX_TIME)]
+#: A task size [m].
+Size = Annotated[Float, Field(ge=MIN_LENGTH, le=MAX_POSITION)]
+#: A signed offset [m].
+Offset = Annotated[Float, Field(ge=-MAX_POSITION, le=MAX_POSITION)]
+
+#: The ranges of :data:`Step`, :data:`Duration`, :data:`Size` and :data:`Offset`, for
+#: field descriptions.
+STEP_RANGE = f"[{MIN_STEP:g}, {MAX_TIME:g}] s"
+DURATION_RANGE = f"[{MIN_SPACING:g}, {MAX_TIME:g}] s"
+SIZE_RANGE = f"[{MIN_LENGTH:g}, {MAX_POSITION:g}] m"
+OFFSET_RANGE = f"[{-MAX_POSITION:g}, {MAX_POSITION:g}] m"
 
 _ID_CHARS = r"A-Za-z0-9_.:@+/\-"
 _ID_RE = f"[{_ID_CHARS}]{{1,128}}"

@@ -1,8 +1,9 @@
-"""Task specs: a named task with parameters, waypoints, or samples.
+"""Task specs: a named task with parameters, waypoints, or samples (:class:`TaskSpec`).
 
 A task spec is one of
 
-* ``"square"`` or ``{"name": "square", "params": {"ramp": true}}`` (see ``uvms-plan tasks``);
+* ``"square"`` or ``{"name": "square", "params": {"ramp": true}}`` (see ``uvms-plan tasks``;
+  the parameters of each named task: :mod:`planner.requests.named_tasks`);
 * ``{"waypoints": {"t": [...], "p": [[x, y, z], ...], "blend_time": 1.0, "dt": 0.05}}``:
   straight segments through the points with parabolic blends;
 * ``{"samples": {"t": [...], "p": [[x, y, z], ...], "boundary": "rest", "dt": 0.05}}``:
@@ -11,73 +12,60 @@ A task spec is one of
 ``t`` [s] strictly increasing, ``p`` [m] end-effector offsets from its start (NED),
 ``dt`` [s] the suggested planning step, ``blend_time`` [s].
 
-Ranges (:mod:`planner.requests.common`): times within ``[0, MAX_TIME]`` (one day) and at
-least ``MIN_SPACING`` (1 ms) apart, ``dt`` at least ``MIN_STEP`` (0.1 ms), positions and
-sizes at most ``MAX_POSITION`` (100 km); each field's description states its range.
+Decoding validates everything a spec holds: the name (one of
+:data:`~planner.requests.named_tasks.NAMED_TASKS`), its parameters (then a typed model,
+``spec.params``), the times and points. Ranges (:mod:`planner.requests.common`): times
+within ``[0, MAX_TIME]`` (one day) and at least ``MIN_SPACING`` (1 ms) apart, ``dt`` at
+least ``MIN_STEP`` (0.1 ms), positions at most ``MAX_POSITION`` (100 km); each field's
+description states its range.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any, ClassVar, Literal
+import hashlib
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import (
+    Field,
+    ValidationInfo,
+    field_serializer,
+    field_validator,
+    model_validator,
+)
 
 from models.declared import (
     HERE,
     NAME_RE,
     Declared,
     Float,
-    Int,
     Name,
     custom_error,
     fmt,
     full_match,
+    unknown_key,
+    validate_nested,
 )
+from models.json_codec import canonical
 
 from .arrays import matrix, vector
 from .common import (
+    DURATION_RANGE,
     MAX_POSITION,
     MAX_SAMPLES,
     MAX_TIME,
     MAX_WAYPOINTS,
-    MIN_LENGTH,
     MIN_SPACING,
     MIN_STEP,
+    OFFSET_RANGE,
+    STEP_RANGE,
     Params,
 )
+from .named_tasks import NAMED_TASKS, NamedTaskParams
 
-__all__ = [
-    "NAMED_TASKS",
-    "CircleParams",
-    "LineParams",
-    "NamedTaskParams",
-    "OdinParams",
-    "Samples",
-    "SquareParams",
-    "TaskSpec",
-    "Waypoints",
-]
+__all__ = ["Samples", "TaskSpec", "Waypoints"]
 
 _KINDS = ("name", "waypoints", "samples")
-_MAX_HARMONICS = 1000
-_MAX_CYCLES = 1000
-
-#: A planning step [s].
-Step = Annotated[Float, Field(ge=MIN_STEP, le=MAX_TIME)]
-#: A period, duration or move time [s].
-Duration = Annotated[Float, Field(ge=MIN_SPACING, le=MAX_TIME)]
-#: A time that may be zero [s].
-Time = Annotated[Float, Field(ge=0.0, le=MAX_TIME)]
-#: A task size [m].
-Size = Annotated[Float, Field(ge=MIN_LENGTH, le=MAX_POSITION)]
-#: A signed offset [m].
-Offset = Annotated[Float, Field(ge=-MAX_POSITION, le=MAX_POSITION)]
-
-_STEP = f"[{MIN_STEP:g}, {MAX_TIME:g}] s"
-_DURATION = f"[{MIN_SPACING:g}, {MAX_TIME:g}] s"
-_SIZE = f"[{MIN_LENGTH:g}, {MAX_POSITION:g}] m"
-_OFFSET = f"[{-MAX_POSITION:g}, {MAX_POSITION:g}] m"
 
 
 def _times(t: np.ndarray) -> np.ndarray:
@@ -114,7 +102,7 @@ class _Path(Declared):
         Field(
             ge=MIN_STEP,
             le=MAX_TIME,
-            description=f"Suggested planning step [s], {_STEP} and at most the duration.",
+            description=f"Suggested planning step [s], {STEP_RANGE} and at most the duration.",
         ),
     ] = None
 
@@ -139,7 +127,7 @@ class _Path(Declared):
 _T_BOUNDS = ((MAX_TIME, "s"),)
 _P_BOUNDS = ((MAX_POSITION, "m"),)
 _T_RANGE = f"from 0, at least {MIN_SPACING:g} s apart, at most {MAX_TIME:g} s"
-_P_RANGE = f"each coordinate within {_OFFSET}, also from p[0]"
+_P_RANGE = f"each coordinate within {OFFSET_RANGE}, also from p[0]"
 
 
 def _path_fields(max_rows: int, what: str) -> tuple[Any, Any]:
@@ -171,7 +159,7 @@ class Waypoints(_Path):
             Field(
                 ge=MIN_SPACING,
                 le=MAX_TIME,
-                description=f"Parabolic blend time [s], {_DURATION}; the blends must fit "
+                description=f"Parabolic blend time [s], {DURATION_RANGE}; the blends must fit "
                 "their segments (default a quarter of the shortest segment).",
             ),
         ]
@@ -190,26 +178,47 @@ class Samples(_Path):
 class TaskSpec(Declared):
     """Exactly one of ``name`` (with optional ``params``), ``waypoints``, ``samples``."""
 
-    # optional but not nullable: absent keys default to None (defaults are not validated)
-    name: Name = None
+    # ``params``: decoded into the named task's model (NamedTaskParams); on the wire
+    # the keys given. Optional but not nullable: absent keys default to None (defaults
+    # are not validated)
+    name: Name = Field(None, json_schema_extra={"enum": list(NAMED_TASKS)})
     params: Params = None
     waypoints: Waypoints = None
     samples: Samples = None
+
+    @field_validator("name")
+    @classmethod
+    def _known_name(cls, value: str) -> str:
+        if value not in NAMED_TASKS:
+            raise custom_error(
+                f"unknown task {value!r}; valid names: {list(NAMED_TASKS)}", kind="unknown_name"
+            )
+        return value
+
+    @field_validator("params")
+    @classmethod
+    def _typed_params(cls, value: dict[str, Any], info: ValidationInfo) -> NamedTaskParams:
+        """The parameters as the named task's model (an invalid name is reported for
+        ``name``, and these are left alone)."""
+        name = info.data.get("name")
+        return value if name is None else validate_nested(NAMED_TASKS[name], value)
+
+    @field_serializer("params")
+    def _given_params(self, params: NamedTaskParams | None) -> dict[str, Any] | None:
+        return None if params is None else params.model_dump(mode="json", exclude_unset=True)
 
     @model_validator(mode="before")
     @classmethod
     def _one_kind(cls, data: Any) -> Any:
         if isinstance(data, str):
-            return {"name": data}
+            data = {"name": data}
         if not isinstance(data, dict):
             return data
         kinds = [k for k in _KINDS if k in data]
         if len(kinds) != 1:
             raise custom_error(f"{HERE} must have exactly one of 'name', 'waypoints', 'samples'")
         if kinds[0] != "name" and "params" in data:
-            raise custom_error(
-                f"unknown key 'params' in {HERE}; allowed: [{kinds[0]!r}]", sub=".params"
-            )
+            raise custom_error(unknown_key(f"{HERE}.params", [kinds[0]]), sub=".params")
         return data
 
     @classmethod
@@ -220,7 +229,7 @@ class TaskSpec(Declared):
             {"required": ["waypoints"], "not": {"required": ["params"]}},
             {"required": ["samples"], "not": {"required": ["params"]}},
         ]
-        name = {"type": "string", "pattern": full_match(NAME_RE.pattern)}
+        name = {"type": "string", "pattern": full_match(NAME_RE.pattern), "enum": list(NAMED_TASKS)}
         return {"oneOf": [{**name, "description": "A named task."}, obj]}
 
     @property
@@ -236,185 +245,27 @@ class TaskSpec(Declared):
         body = self.waypoints if self.waypoints is not None else self.samples
         return f"{self.kind}[{body.t.size}]"
 
-    def to_spec(self) -> str | dict[str, Any]:
-        """The plain spec (name string, or a dict with numpy arrays) for ``load_task``."""
+    def named_params(self) -> NamedTaskParams:
+        """The named task's parameters (its defaults when none were given)."""
+        return self.params if self.params is not None else NAMED_TASKS[self.name]()
+
+    def fingerprint(self) -> str:
+        """The identity of the task this spec describes (equal specs, equal
+        fingerprints): a named task's name and every parameter (defaults included), or
+        a digest of a user path's values."""
         if self.name is not None:
-            return {"name": self.name, "params": dict(self.params)} if self.params else self.name
+            return canonical([self.name, self.named_params().model_dump(mode="json")])
+        body = self.waypoints if self.waypoints is not None else self.samples
+        digest = hashlib.sha256()
+        for key, value in sorted(body.model_dump(exclude_none=True).items()):
+            digest.update(key.encode())
+            raw = np.asarray(value).tobytes() if key in ("t", "p") else repr(value).encode()
+            digest.update(raw)
+        return f"{self.kind}:{digest.hexdigest()[:32]}"
+
+    def to_spec(self) -> str | dict[str, Any]:
+        """The plain spec (name string, or a dict with numpy arrays)."""
+        if self.name is not None:
+            return self.model_dump(exclude_none=True) if self.params is not None else self.name
         body = self.waypoints if self.waypoints is not None else self.samples
         return {self.kind: body.model_dump(exclude_none=True)}
-
-
-# ---------------------------------------------------------------------- named tasks
-
-
-class NamedTaskParams(Declared):
-    """Parameters of a named task (``task.params``); the defaults are the paper's."""
-
-    where: ClassVar[str] = "task.params"
-    description: ClassVar[str] = ""
-
-    dt: Step = Field(
-        0.05, description=f"Suggested planning step [s], {_STEP} and at most the horizon."
-    )
-
-    def horizon(self) -> float:
-        """The task's length before any ramp [s] (the upper bound of ``dt``)."""
-        raise NotImplementedError
-
-    @model_validator(mode="after")
-    def _dt_fits(self) -> NamedTaskParams:
-        dt, horizon = self.dt, self.horizon()
-        if horizon > MAX_TIME:
-            raise custom_error(
-                f"{HERE}: the task lasts {fmt(horizon)} s; at most {fmt(MAX_TIME)} s allowed"
-            )
-        if dt > horizon:
-            raise custom_error(
-                f"{HERE}.dt = {fmt(dt)} is out of range; allowed (0, {fmt(horizon)}] s", ".dt"
-            )
-        return self
-
-
-class _Periodic(NamedTaskParams):
-    period: Duration
-    cycles: Annotated[
-        Int,
-        Field(ge=1, le=_MAX_CYCLES, description="Number of periods (cycles * period <= 1 day)."),
-    ] = 1
-    ramp: bool | Time | None = Field(
-        False,
-        description=f"false, true (a quarter period), or the ramp time [s]: 0 or "
-        f"[{MIN_SPACING:g} s, the horizon].",
-    )
-
-    def horizon(self) -> float:
-        return self.cycles * self.period
-
-    def ramp_time(self) -> float:
-        """0 for no ramp; ``period / 4`` (at most the horizon) for true; else seconds."""
-        if self.ramp is False or self.ramp is None:
-            return 0.0
-        if self.ramp is True:
-            return min(0.25 * self.period, self.horizon())
-        return float(self.ramp)
-
-    @model_validator(mode="after")
-    def _ramp_fits(self) -> _Periodic:
-        if not isinstance(self.ramp, bool) and self.ramp is not None:
-            if 0.0 < self.ramp < MIN_SPACING or self.ramp > self.horizon():
-                raise custom_error(
-                    f"{HERE}.ramp = {fmt(self.ramp)} is out of range; allowed 0 or "
-                    f"[{fmt(MIN_SPACING)}, {fmt(self.horizon())}] s",
-                    ".ramp",
-                )
-        return self
-
-
-class SquareParams(_Periodic):
-    """2k x 2k square in the horizontal plane, period 2L = 10 s, 0.8 m/s (paper eqs.
-    18-19), Fourier series truncated at p1 = 30."""
-
-    description: ClassVar[str] = (
-        "2k x 2k square in the horizontal plane, period 2L = 10 s, 0.8 m/s "
-        "(paper eqs. 18-19), Fourier series truncated at p1 = 30"
-    )
-
-    k: Size = Field(1.0, description=f"Half the side [m], {_SIZE}.")
-    period: Duration = Field(10.0, description=f"Period 2L [s], {_DURATION}.")
-    harmonics: Annotated[Int, Field(ge=1, le=_MAX_HARMONICS)] = 30
-
-
-class CircleParams(_Periodic):
-    """Circle of diameter 2.65 m in the horizontal plane in 20 s (paper section 5.2)."""
-
-    description: ClassVar[str] = (
-        "circle of diameter 2.65 m in the horizontal plane in 20 s (paper section 5.2)"
-    )
-
-    diameter: Size = Field(2.65, description=f"[m], {_SIZE}")
-    period: Duration = Field(20.0, description=f"[s], {_DURATION}")
-
-
-#: Share of a move spent accelerating (and as much decelerating).
-AccelFraction = Annotated[
-    Float,
-    Field(ge=1e-3, le=0.5, description="Share of each move spent accelerating, [0.001, 0.5]."),
-]
-#: Largest |component| of a line direction (any length; it is normalised).
-_MAX_DIRECTION = 1e6
-#: Shortest line direction accepted.
-_MIN_DIRECTION = 1e-6
-
-
-class LineParams(NamedTaskParams):
-    """10 m straight line in 15 s, trapezoidal velocity with smooth ramps (section 6.2)."""
-
-    description: ClassVar[str] = (
-        "10 m straight line in 15 s, trapezoidal velocity with smooth ramps (paper section 6.2)"
-    )
-
-    length: Size = Field(10.0, description=f"[m], {_SIZE}")
-    duration: Duration = Field(15.0, description=f"[s], {_DURATION}")
-    direction: Annotated[
-        list[Annotated[Float, Field(ge=-_MAX_DIRECTION, le=_MAX_DIRECTION)]],
-        Field(min_length=3, max_length=3),
-    ] = Field(
-        default_factory=lambda: [1.0, 0.0, 0.0],
-        description=f"NED direction (any length from {_MIN_DIRECTION:g}; components within "
-        f"+-{_MAX_DIRECTION:g}).",
-    )
-    accel_fraction: AccelFraction = 0.2
-
-    def horizon(self) -> float:
-        return self.duration
-
-    @model_validator(mode="after")
-    def _direction(self) -> LineParams:
-        if float(np.linalg.norm(self.direction)) < _MIN_DIRECTION:
-            raise custom_error(
-                f"{HERE}.direction = {[fmt(x) for x in self.direction]} is too short; its "
-                f"length must be at least {fmt(_MIN_DIRECTION)}",
-                ".direction",
-            )
-        return self
-
-
-class OdinParams(NamedTaskParams):
-    """2 m down, 2 m in y, 2 m in x (120 s each), hover 40 s (paper section 4.3)."""
-
-    description: ClassVar[str] = (
-        "2 m down in 120 s, 2 m in y in 120 s, 2 m in x in 120 s, "
-        "hover 40 s, trapezoidal velocity (paper section 4.3)"
-    )
-
-    depth: Offset = Field(2.0, description=f"[m] along +z, {_OFFSET}")
-    sway: Offset = Field(2.0, description=f"[m] along +y, {_OFFSET}")
-    surge: Offset = Field(2.0, description=f"[m] along +x, {_OFFSET}")
-    segment_time: Duration = Field(120.0, description=f"[s] per move, {_DURATION}")
-    hover_time: Time = Field(40.0, description=f"[s], 0 or [{MIN_SPACING:g}, {MAX_TIME:g}]")
-    accel_fraction: AccelFraction = 0.2
-    dt: Step = Field(
-        0.5, description=f"Suggested planning step [s], {_STEP} and at most the horizon."
-    )
-
-    def horizon(self) -> float:
-        return 3 * self.segment_time + self.hover_time
-
-    @model_validator(mode="after")
-    def _hover(self) -> OdinParams:
-        if 0.0 < self.hover_time < MIN_SPACING:
-            raise custom_error(
-                f"{HERE}.hover_time = {fmt(self.hover_time)} is out of range; allowed 0 or "
-                f"[{fmt(MIN_SPACING)}, {fmt(MAX_TIME)}] s",
-                ".hover_time",
-            )
-        return self
-
-
-#: The named tasks: name -> the declared model of their parameters (in listing order).
-NAMED_TASKS: dict[str, type[NamedTaskParams]] = {
-    "square": SquareParams,
-    "circle": CircleParams,
-    "line": LineParams,
-    "odin-depth-sway-surge": OdinParams,
-}

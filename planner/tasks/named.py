@@ -57,7 +57,7 @@ from numpy.polynomial import Polynomial
 
 from models._arrays import readonly
 from models.errors import UnknownNameError
-from planner.requests.tasks import NAMED_TASKS
+from planner.requests.named_tasks import NAMED_TASKS
 from planner.tasks.curves import Curve, PiecewisePolynomial
 from planner.tasks.fourier import FourierSeries, fourier_series
 from planner.tasks.smoothstep import SMOOTHSTEP_INTEGRAL

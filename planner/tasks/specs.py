@@ -2,7 +2,8 @@
 
 A spec is validated by the declared models of :mod:`planner.requests.tasks` (the same
 ones the service and batch manifests use): :class:`~planner.requests.TaskSpec` for its
-form, the named task's parameter model (``NAMED_TASKS``) for ``params``. What depends on
+form and, when it is decoded, the named task's parameter model (``NAMED_TASKS``) for
+``params``; a decoded spec is not validated again here. What depends on
 several values at once and on the task's own arithmetic (blends that fit their segments,
 ``dt`` within the duration) is checked here. The builders (:mod:`planner.tasks.named`,
 :mod:`planner.tasks.user`) receive values in range. Errors are
@@ -27,17 +28,15 @@ from typing import Any
 
 import numpy as np
 
-from models.errors import UnknownNameError
-from planner.requests.tasks import (
+from planner.requests.named_tasks import (
     NAMED_TASKS,
     CircleParams,
     LineParams,
+    NamedTaskParams,
     OdinParams,
-    Samples,
     SquareParams,
-    TaskSpec,
-    Waypoints,
 )
+from planner.requests.tasks import Samples, TaskSpec, Waypoints
 from planner.tasks import named
 from planner.tasks.blends import blend_durations
 from planner.tasks.checks import bad, positive
@@ -107,20 +106,14 @@ _BUILDERS = {
 }
 
 
-def _named_task(name: str, given: Mapping[str, Any]) -> Task:
-    if name not in NAMED_TASKS:
-        raise UnknownNameError(
-            f"unknown task {name!r}; valid names: {list(NAMED_TASKS)}", field="task.name"
-        )
-    model = NAMED_TASKS[name]
-    allowed = sorted(model.model_fields)
-    for key in given:
-        if key not in model.model_fields:
-            raise bad(
-                f"unknown parameter {key!r} for task {name!r}; allowed: {allowed}",
-                f"{_PARAMS}.{key}",
-            )
-    return _BUILDERS[name](model.parse(dict(given), _PARAMS))
+def _named_task(spec: TaskSpec, extra: Mapping[str, Any]) -> Task:
+    """The named task of ``spec`` (its parameters validated when the spec was), with the
+    ``extra`` parameters of a Python call over them."""
+    params: NamedTaskParams = spec.named_params()
+    if extra:
+        given = params.model_dump(exclude_unset=True)
+        params = NAMED_TASKS[spec.name].parse({**given, **extra}, _PARAMS)
+    return _BUILDERS[spec.name](params)
 
 
 # ----------------------------------------------------------------------------- user tasks
@@ -181,7 +174,7 @@ def load_task(name_or_spec: str | Mapping | TaskSpec | Task, **params: Any) -> T
         )
     spec = TaskSpec.parse(name_or_spec, "task")
     if spec.name is not None:
-        return _named_task(spec.name, {**(spec.params or {}), **params})
+        return _named_task(spec, params)
     if params:
         raise bad(f"parameters apply to named tasks only, not to {spec.kind!r} tasks", _PARAMS)
     if spec.waypoints is not None:

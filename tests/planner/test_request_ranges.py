@@ -18,7 +18,7 @@ import planner
 from models.errors import InvalidRequestError, SolverError
 from planner.methods.registry import get_method, method_names
 from planner.requests import PlanRequest
-from planner.requests.tasks import NAMED_TASKS
+from planner.requests.named_tasks import NAMED_TASKS
 from planner.tasks.blends import parabolic_blend_path
 from service import schema_files
 from service.processor import RequestProcessor

@@ -32,7 +32,11 @@ HOPELESS_REQUEST = _req(task={"name": TASK, "params": {"dt": 1e-4}}, allowed_pla
 
 @pytest.fixture(scope="module")
 def processor():
-    return RequestProcessor()
+    """A processor with its robot and dynamics loaded, as a served worker is (``warm``
+    without the NLP builds): a request is prepared against them before it is admitted."""
+    proc = RequestProcessor()
+    proc.catalogue.dynamics(proc.catalogue.robot(ROBOT))
+    return proc
 
 
 # --------------------------------------------------------------------------- item 1
@@ -95,7 +99,7 @@ def test_the_refusal_comes_before_any_planning(processor, method, dt, budget):
     assert outcome.code == "timed_out" and b"refused" in outcome.body
     # the method's own lower bound (10 s square, 4 substeps, 3 joints) is over the budget
     m = planner.get_method(method)
-    cost = m.cost(processor.robot(ROBOT), 10.0, dt, m.options(None))
+    cost = m.cost(processor.catalogue.robot(ROBOT), 10.0, dt, m.options(None))
     assert cost.least > budget and 0 < cost.reserve < cost.least
     assert time.monotonic() - t0 < 0.5
 
@@ -166,13 +170,13 @@ def _overflowing(monkeypatch):
     """Make every plan overflow once in numpy before planning: no request within the
     declared ranges overflows any more (the ranges of issue 16 item 4 closed the ones
     found), so the counting is tested with an overflow of our own."""
-    plan_request = planner.plan_request
+    solve_context = planner.solve_context
 
     def overflow_then_plan(*args, **kwargs):
         np.float64(1e308) * np.float64(10.0)  # RuntimeWarning: overflow
-        return plan_request(*args, **kwargs)
+        return solve_context(*args, **kwargs)
 
-    monkeypatch.setattr(planner, "plan_request", overflow_then_plan)
+    monkeypatch.setattr(planner, "solve_context", overflow_then_plan)
 
 
 def test_numerical_warnings_are_counted_not_printed(processor, monkeypatch):

@@ -56,7 +56,7 @@ def full_request() -> dict[str, Any]:
         "start_state": {"q": [0.0] * 9, "w": [0.0] * 9},
         "faults": [{"actuator": 0, "time": 6.0}, {"actuator": "T5", "time": 6.0}],
         "actuator_limits": {"T1": [-300.0, 300.0]},
-        "options": {"dt": 0.05, "max_iter": 200, "warm_start": True, "weights": [1.0, 2.0]},
+        "options": {"max_iter": 200, "terminal_rest": True, "rate_limits": [50.0, 60.0]},
         "allowed_planning_time": 10.0,
     }
 
@@ -135,7 +135,12 @@ def test_full_request_decodes_every_field():
     assert req.start_state.q.shape == (9,)
     assert req.fault_pairs() == [(0, 6.0), ("T5", 6.0)]
     assert req.actuator_limits == {"T1": (-300.0, 300.0)}
-    assert req.options == {"dt": 0.05, "max_iter": 200, "warm_start": True, "weights": [1.0, 2.0]}
+    assert type(req.options).__name__ == "NLPMethodOptions"  # typed at decode time, once
+    assert req.options.model_dump(exclude_unset=True) == {
+        "max_iter": 200,
+        "terminal_rest": True,
+        "rate_limits": [50.0, 60.0],
+    }
     assert req.allowed_planning_time == 10.0
     assert req.task_label == "waypoints[3]"
 
@@ -394,7 +399,7 @@ def test_example_payloads_match_their_schemas():
         MINIMAL,
         full_request(),
         {**MINIMAL, "task": samples},
-        {**MINIMAL, "task": "x"},
+        {**MINIMAL, "task": "circle"},
     ):
         assert schema_errors("plan-request", request) == []
         wire.decode_plan_request(b(request))  # and the decoder agrees
