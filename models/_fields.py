@@ -1,8 +1,10 @@
-"""Validated reading of nested description dicts (robot files, scenarios).
+"""Validated reading of nested description dicts by hand: the thruster presets' reader.
 
-Every reader names the dotted field path and the allowed range in its error, and the
-whole module raises only the exception class it is given, so the same helpers serve
-robot files (``RobotDescriptionError``) and requests (``InvalidRequestError``).
+Robot files are declared models (:mod:`models.robot_spec`), as requests are; the
+thruster presets (:mod:`models.thrusters.params`, owned with the thruster models) still
+read their TOML with :class:`FieldReader`, whose errors are worded the same way (field
+path, value, allowed range; :func:`models.declared.unknown_key` for unknown keys). It
+raises only the exception class it is given.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from models.declared import NAME_RE, fmt
+from models.declared import NAME_RE, fmt, unknown_key
 from models.errors import UVMSPlannerError
 
 __all__ = ["FieldReader"]
@@ -91,10 +93,9 @@ class FieldReader:
         known = set(allowed) if allowed is not None else self._used
         unknown = sorted(set(self.data) - known)
         if unknown:
-            self.fail(
-                self.field(unknown[0]),
-                f"unknown key {unknown[0]!r}; allowed keys here: {sorted(known)}",
-            )
+            path = self.field(unknown[0])
+            text = unknown_key(path, known, root="the file")  # the one wording
+            self.fail(path, text[len(path) + 2 :])
 
     # -- typed readers ---------------------------------------------------------------
     def string(

@@ -42,7 +42,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from models.errors import InvalidRequestError, UnknownNameError
+from models.errors import InvalidRequestError, UnknownNameError, UVMSPlannerError
 
 __all__ = [
     "HERE",
@@ -191,26 +191,28 @@ def _allowed(cls: type[BaseModel] | None) -> list[str]:
     return sorted((f.alias or n) for n, f in cls.model_fields.items())
 
 
-def unknown_key(path: str, allowed: Any = ()) -> str:
+def unknown_key(path: str, allowed: Any = (), root: str = "the request") -> str:
     """The one wording of an unknown key, for every declared model and reader:
     ``"task.speed: unknown key 'speed' in task; allowed: ['name', 'params']"``.
 
     ``path`` is the key's full path, ``allowed`` the keys allowed beside it (none: not
-    listed)."""
+    listed), ``root`` what a top-level key is in (``"the request"``, ``"the manifest"``)."""
     parent, _, key = path.rpartition(".")
     listed = sorted(allowed)
     tail = f"; allowed: {listed}" if listed else ""
-    return f"{path}: unknown key {key!r} in {parent or 'the request'}{tail}"
+    return f"{path}: unknown key {key!r} in {parent or root}{tail}"
 
 
-def _describe(err: Mapping[str, Any], path: str, model: type[BaseModel] | None) -> str:
+def _describe(
+    err: Mapping[str, Any], path: str, model: type[BaseModel] | None, root: str = "the request"
+) -> str:
     kind, ctx, value = err["type"], err.get("ctx") or {}, err.get("input")
-    where = path or "the request"
+    where = path or root
     parent, _, key = path.rpartition(".")
     if kind == "missing":
-        return f"{path}: missing required key {key!r} in {parent or 'the request'}"
+        return f"{path}: missing required key {key!r} in {parent or root}"
     if kind == "extra_forbidden":
-        return unknown_key(path, _allowed(model))
+        return unknown_key(path, _allowed(model), root)
     bounds = {
         "greater_than": (">", "gt"),
         "greater_than_equal": (">=", "ge"),
@@ -244,7 +246,7 @@ def _describe(err: Mapping[str, Any], path: str, model: type[BaseModel] | None) 
 
 def request_error(
     exc: ValidationError, prefix: str = "", model: type[BaseModel] | None = None
-) -> InvalidRequestError:
+) -> UVMSPlannerError:
     """The first error of a :class:`pydantic.ValidationError` as our exception.
 
     Parameters
@@ -254,17 +256,23 @@ def request_error(
     prefix
         Request path of the validated value (``"options"``); empty for a whole request.
     model
-        The model class that was validated (to list allowed keys).
+        The model class that was validated (to list allowed keys; a :class:`Declared`
+        model's ``root`` names the top level and its ``error`` is the class raised, an
+        unknown name aside).
     """
     err = exc.errors(include_url=False)[0]
     loc = tuple(p for p in err["loc"] if not _is_marker(p))
     ctx = err.get("ctx") or {}
+    root = getattr(model, "root", "the request")
     field = join_path(prefix, loc) + str(ctx.get("sub", ""))
     if err["type"] in ("invalid", "unknown_name"):
-        message = str(ctx["message"]).replace(HERE, join_path(prefix, loc) or "the request")
+        message = str(ctx["message"]).replace(HERE, join_path(prefix, loc) or root)
     else:
-        message = _describe(err, join_path(prefix, loc), _model_at(model, loc) if model else None)
-    cls = UnknownNameError if err["type"] == "unknown_name" else InvalidRequestError
+        found = _model_at(model, loc) if model else None
+        message = _describe(err, join_path(prefix, loc), found, root)
+    cls = getattr(model, "error", InvalidRequestError)
+    if err["type"] == "unknown_name":
+        cls = UnknownNameError
     return cls(message, field=field or None)
 
 
@@ -321,6 +329,10 @@ class Declared(BaseModel):
         validate_default=False,
     )
     where: ClassVar[str] = ""
+    #: What a top-level key is in, in messages.
+    root: ClassVar[str] = "the request"
+    #: The exception raised for a bad value (an unknown name: UnknownNameError).
+    error: ClassVar[type[UVMSPlannerError]] = InvalidRequestError
 
     @classmethod
     def parse(cls: type[M], data: Any, where: str | None = None) -> M:
@@ -337,8 +349,8 @@ class Declared(BaseModel):
         if data is None:
             data = {}
         if not isinstance(data, Mapping):
-            raise InvalidRequestError(
-                f"{prefix or 'the request'} must be a JSON object, got {type(data).__name__}",
+            raise cls.error(
+                f"{prefix or cls.root} must be a JSON object, got {type(data).__name__}",
                 field=prefix or None,
             )
         try:

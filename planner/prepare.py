@@ -74,13 +74,13 @@ def prepare(
     """
     catalogue = catalogue if catalogue is not None else LocalCatalogue()
     deadline = deadline if deadline is not None else Deadline(request.allowed_planning_time)
+    method = get_method(request.method)
     robot = catalogue.robot(request.robot)
+    task = catalogue.task(request.task)
     if request.actuator_limits is not None:
         robot = robot.with_actuator_limits(request.actuator_limits)  # the dynamics do not change
-    method = get_method(request.method)
-    task = catalogue.task(request.task)
-    faults = robot.normalize_faults(request.fault_pairs())
     q0, w0 = resolve_start_state(robot, request.start_state)
+    faults = robot.normalize_faults(request.fault_pairs())
     dyn = catalogue.dynamics(robot)
     parts = dict(robot=robot, dynamics=dyn, q0=q0, w0=w0, faults=faults, deadline=deadline)
     if request.replan is not None:

@@ -28,20 +28,30 @@ import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, ClassVar
 
 try:
     import tomllib
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
+from pydantic import Field
+
+from models.declared import Declared
 from models.errors import InvalidRequestError
 from models.json_codec import canonical
 from planner.requests.schema_ids import PLAN_REQUEST
 
-__all__ = ["BatchJob", "expand_sweep", "job_id", "jobs_from_requests", "load_manifest"]
+__all__ = [
+    "BatchJob",
+    "Manifest",
+    "Sweep",
+    "expand_sweep",
+    "job_id",
+    "jobs_from_requests",
+    "load_manifest",
+]
 
-_SWEEP_LISTS = ("robots", "tasks", "methods", "fault_sets")
 _SWEEP_COMMON = (
     "options",
     "actuator_limits",
@@ -162,44 +172,67 @@ def jobs_from_requests(requests: Iterable[Mapping], where: str = "jobs") -> list
     return jobs
 
 
+#: A list of request pieces, at least one (each checked when its job runs).
+Choices = Annotated[list[Any], Field(min_length=1)]
+
+
+class Sweep(Declared):
+    """A ``[sweep]`` table: the cartesian product robots x tasks x methods x fault_sets,
+    with the other fields applied to every job (each job's request is validated when it
+    runs, so one bad combination is one failed job)."""
+
+    where: ClassVar[str] = "sweep"
+
+    robots: Choices
+    tasks: Choices
+    methods: Choices = Field(default_factory=lambda: ["udmp-closed-form"])
+    fault_sets: Annotated[list[list[Any]], Field(min_length=1)] = Field(
+        default_factory=lambda: [[]]
+    )
+    options: Any = None
+    actuator_limits: Any = None
+    start_state: Any = None
+    allowed_planning_time: Any = None
+    environment: Any = None
+
+    def requests(self) -> list[dict[str, Any]]:
+        """The plan requests of the sweep, in product order."""
+        common = self.model_dump(include=set(_SWEEP_COMMON), exclude_none=True)
+        out = []
+        for robot, task, method, faults in itertools.product(
+            self.robots, self.tasks, self.methods, self.fault_sets
+        ):
+            req: dict[str, Any] = {
+                "schema": PLAN_REQUEST,
+                "robot": robot,
+                "task": task,
+                "method": method,
+            }
+            if faults:
+                req["faults"] = faults
+            req.update(common)
+            out.append(req)
+        return out
+
+
+class Manifest(Declared):
+    """A TOML manifest: ``[[jobs]]`` (plan requests) and/or a ``[sweep]``."""
+
+    root: ClassVar[str] = "the manifest"
+
+    jobs: list[Any] = Field(default_factory=list)
+    sweep: Sweep = None
+
+
 def expand_sweep(sweep: Mapping) -> list[dict]:
-    """The plan requests of a ``[sweep]`` table (cartesian product, see module doc)."""
-    unknown = set(sweep) - set(_SWEEP_LISTS) - set(_SWEEP_COMMON)
-    if unknown:
-        key = sorted(unknown)[0]
-        raise InvalidRequestError(
-            f"sweep.{key}: unknown key; allowed: {list(_SWEEP_LISTS + _SWEEP_COMMON)}",
-            field=f"sweep.{key}",
-        )
-    lists = {}
-    for key, default in (
-        ("robots", None),
-        ("tasks", None),
-        ("methods", ["udmp-closed-form"]),
-        ("fault_sets", [[]]),
-    ):
-        value = sweep.get(key, default)
-        if not isinstance(value, list) or not value:
-            raise InvalidRequestError(
-                f"sweep.{key}: must be a non-empty list, got {value!r}", field=f"sweep.{key}"
-            )
-        lists[key] = value
-    common = {k: sweep[k] for k in _SWEEP_COMMON if k in sweep}
-    out = []
-    for robot, task, method, faults in itertools.product(
-        lists["robots"], lists["tasks"], lists["methods"], lists["fault_sets"]
-    ):
-        req: dict[str, Any] = {
-            "schema": PLAN_REQUEST,
-            "robot": robot,
-            "task": task,
-            "method": method,
-        }
-        if faults:
-            req["faults"] = faults
-        req.update(common)
-        out.append(req)
-    return out
+    """The plan requests of a ``[sweep]`` table (cartesian product, see module doc).
+
+    Raises
+    ------
+    InvalidRequestError
+        An unknown key, an empty or missing list (``field="sweep.<key>"``).
+    """
+    return Sweep.parse(sweep).requests()
 
 
 def load_manifest(path: str | os.PathLike) -> list[BatchJob]:
@@ -224,16 +257,10 @@ def load_manifest(path: str | os.PathLike) -> list[BatchJob]:
             raise InvalidRequestError(
                 f"manifest: {p} is not valid TOML ({reason})", field="manifest"
             ) from None
-        unknown = set(data) - {"jobs", "sweep"}
-        if unknown:
-            key = sorted(unknown)[0]
-            raise InvalidRequestError(
-                f"manifest.{key}: unknown top-level key in {p}; allowed: jobs, sweep",
-                field=key,
-            )
-        requests = list(data.get("jobs", []))
-        if "sweep" in data:
-            requests += expand_sweep(data["sweep"])
+        manifest = Manifest.parse(data)
+        requests = list(manifest.jobs)
+        if manifest.sweep is not None:
+            requests += manifest.sweep.requests()
     elif p.suffix.lower() in (".jsonl", ".ndjson", ".json"):
         requests = []
         for lineno, line in enumerate(text.splitlines(), 1):

@@ -32,20 +32,25 @@ still-water one, bit for bit.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol
 
 import casadi as ca
 import numpy as np
 
-from models.currents import MAX_CURRENT_SPEED, CurrentProfile
+from models.currents import CurrentProfile
 from models.dynamics import Dynamics
 from models.errors import InvalidRequestError
 from models.robot import Robot
 from planner.simulation.control import build_computed_torque
 from planner.simulation.plant import Plant, build_plant
 from planner.simulation.saturation import build_saturation_terms
+from planner.simulation.settings import (
+    GAUSS_MARKOV_STD,
+    GAUSS_MARKOV_TIME_CONSTANT,
+    CurrentErrorSpec,
+    DisturbanceSpec,
+)
 
 __all__ = [
     "CurrentError",
@@ -56,34 +61,8 @@ __all__ = [
     "current_functions",
 ]
 
-#: Default disturbance: stationary standard deviation [m/s] and correlation time [s].
-GAUSS_MARKOV_STD = 0.05
-GAUSS_MARKOV_TIME_CONSTANT = 60.0
 #: The stream of the current's draws under a run's seed (the issue that added it).
 _STREAM = 15
-
-
-def _number(d: Mapping, key: str, where: str, lo: float, hi: float, default: float) -> float:
-    value = d.get(key, default)
-    ok = isinstance(value, int | float) and not isinstance(value, bool)
-    if not ok or not (lo <= float(value) <= hi):
-        raise InvalidRequestError(
-            f"{where}.{key}: must be a number in [{lo:g}, {hi:g}], got {value!r}",
-            field=f"{where}.{key}",
-        )
-    return float(value)
-
-
-def _mapping(value: Any, where: str, keys: set[str]) -> Mapping:
-    if not isinstance(value, Mapping):
-        raise InvalidRequestError(f"{where}: must be a dict, got {value!r}", field=where)
-    unknown = sorted(set(value) - keys)
-    if unknown:
-        raise InvalidRequestError(
-            f"{where}.{unknown[0]}: unknown key; allowed: {sorted(keys)}",
-            field=f"{where}.{unknown[0]}",
-        )
-    return value
 
 
 @dataclass(frozen=True)
@@ -99,11 +78,8 @@ class CurrentError:
         """From ``None``, a :class:`CurrentError` or ``{"speed", "direction_deg"}``."""
         if value is None or isinstance(value, CurrentError):
             return value
-        d = _mapping(value, "current_error", {"speed", "direction_deg"})
-        return cls(
-            _number(d, "speed", "current_error", 0.0, MAX_CURRENT_SPEED, 0.0),
-            _number(d, "direction_deg", "current_error", 0.0, 180.0, 0.0),
-        )
+        spec = CurrentErrorSpec.parse(value)  # the declared settings (field paths, ranges)
+        return cls(spec.speed, spec.direction_deg)
 
 
 @dataclass(frozen=True)
@@ -120,20 +96,8 @@ class GaussMarkov:
         """From ``None``, a :class:`GaussMarkov` or ``{"std", "time_constant", "vertical"}``."""
         if value is None or isinstance(value, GaussMarkov):
             return value
-        d = _mapping(value, "current_disturbance", {"std", "time_constant", "vertical"})
-        vertical = d.get("vertical", False)
-        if not isinstance(vertical, bool):
-            raise InvalidRequestError(
-                f"current_disturbance.vertical: must be true or false, got {vertical!r}",
-                field="current_disturbance.vertical",
-            )
-        return cls(
-            _number(d, "std", "current_disturbance", 0.0, 2.0, GAUSS_MARKOV_STD),
-            _number(
-                d, "time_constant", "current_disturbance", 0.1, 1e5, GAUSS_MARKOV_TIME_CONSTANT
-            ),
-            vertical,
-        )
+        spec = DisturbanceSpec.parse(value)  # the declared settings (field paths, ranges)
+        return cls(spec.std, spec.time_constant, spec.vertical)
 
     def sample(self, rng: np.random.Generator, t: np.ndarray) -> np.ndarray:
         """(len(t), 3) one path on the uniform grid ``t`` [s], started stationary."""

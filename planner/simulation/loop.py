@@ -45,7 +45,7 @@ import numpy as np
 
 from models._arrays import readonly as _ro
 from models.dynamics import Dynamics
-from models.errors import InvalidRequestError, UnknownNameError
+from models.errors import InvalidRequestError
 from models.robot import Robot
 from planner.plan_result import Plan
 from planner.simulation.control import ComputedTorque, Controller, build_computed_torque
@@ -54,7 +54,6 @@ from planner.simulation.gains import resolve_gains
 from planner.simulation.noise import SensorNoise
 from planner.simulation.plant import (
     JOINT_MOTOR_EFFICIENCY,
-    THRUSTER_MODELS,
     Plant,
     build_plant,
     perturbed_robot,
@@ -63,12 +62,12 @@ from planner.simulation.references import References
 from planner.simulation.replanning import Replanner, ReplanPolicy
 from planner.simulation.rollout import Rollout, metrics_of
 from planner.simulation.saturation import JerkReferences, SaturationLaw, build_saturation_terms
+from planner.simulation.settings import CONTROLLERS, LoopSettings
 from problems.allocation import AllocationQP
 
 __all__ = ["CONTROLLERS", "ClosedLoop"]
 
 #: Closed-loop controllers: computed torque + allocation QP, or the paper's saturation law.
-CONTROLLERS = ("computed-torque", "saturation")
 
 
 class _Flight(NamedTuple):
@@ -125,41 +124,20 @@ class ClosedLoop:
         dynamics_options: Mapping[str, bool] | None = None,
     ) -> None:
         t0 = time.perf_counter()
-        if thrusters not in THRUSTER_MODELS:
-            raise UnknownNameError(
-                f"thrusters: unknown model {thrusters!r}; available: {list(THRUSTER_MODELS)}",
-                field="thrusters",
-            )
-        if controller not in CONTROLLERS:
-            raise UnknownNameError(
-                f"controller: unknown controller {controller!r}; available: {list(CONTROLLERS)}",
-                field="controller",
-            )
-        if not (isinstance(model_error, int | float) and 0.0 <= model_error <= 0.9):
-            raise InvalidRequestError(
-                f"model_error: must be in [0, 0.9], got {model_error!r}", field="model_error"
-            )
-        if not (np.isfinite(dt) and dt > 0):
-            raise InvalidRequestError(f"dt: must be > 0 s, got {dt!r}", field="dt")
-        n_sub = round(control_dt / dt)
-        if n_sub < 1 or abs(n_sub * dt - control_dt) > 1e-9 * control_dt:
-            raise InvalidRequestError(
-                f"control_dt: must be a positive multiple of dt = {dt:g} s, got {control_dt!r}",
-                field="control_dt",
-            )
-        opts = dict(dynamics_options or {})
-        unknown = set(opts) - {"added_mass", "drag", "restoring"}
-        if unknown:
-            raise InvalidRequestError(
-                f"dynamics_options.{sorted(unknown)[0]}: unknown; allowed: added_mass, drag, "
-                "restoring",
-                field="dynamics_options",
-            )
+        settings = LoopSettings(
+            model_error=model_error,
+            seed=int(seed) if isinstance(seed, np.integer) else seed,
+            thrusters=thrusters,
+            dt=dt,
+            control_dt=control_dt,
+            allocation_backend=allocation_backend,
+            controller=controller,
+            dynamics_options=dict(dynamics_options or {}),
+        )
+        n_sub, opts = settings.substeps, settings.switches()
         self.robot = robot
-        self.model_error = float(model_error)
-        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-            raise InvalidRequestError(f"seed: must be an integer >= 0, got {seed!r}", field="seed")
-        self.seed = int(seed)
+        self.model_error = settings.model_error
+        self.seed = settings.seed
         self.thrusters = thrusters
         self.controller_name = controller
         self.dt = float(dt)

@@ -14,8 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from models.errors import InvalidRequestError, UnknownNameError
+from models.errors import UnknownNameError
 from models.robot import Robot
+from planner.simulation.settings import NoiseChannels
 
 __all__ = ["NOISE_CHANNELS", "NOISE_PRESETS", "PAPER_NOISE", "SensorNoise"]
 
@@ -99,8 +100,6 @@ class SensorNoise:
                     field="noise",
                 )
             noise = NOISE_PRESETS[noise]
-        if not isinstance(noise, Mapping):
-            raise InvalidRequestError("noise: must be None, 'paper' or a dict", field="noise")
         d2r = np.pi / 180.0
         slots = {
             "position": (slice(0, 3), 1.0),
@@ -110,27 +109,11 @@ class SensorNoise:
             "angular_rate_deg": (slice(nd + 3, nd + 6), d2r),
             "joint_rate_deg": (slice(nd + 6, 2 * nd), d2r),
         }
-        clean = {}
-        for key, val in noise.items():
-            if key not in slots:
-                raise InvalidRequestError(
-                    f"noise.{key}: unknown channel; allowed: {list(NOISE_CHANNELS)}",
-                    field=f"noise.{key}",
-                )
-            try:
-                m, s = (float(v) for v in val)
-            except (TypeError, ValueError):
-                raise InvalidRequestError(
-                    f"noise.{key}: must be (mean, std), got {val!r}", field=f"noise.{key}"
-                ) from None
-            if not (np.isfinite(m) and np.isfinite(s) and s >= 0):
-                raise InvalidRequestError(
-                    f"noise.{key}: mean must be finite and std >= 0, got {val!r}",
-                    field=f"noise.{key}",
-                )
+        channels = NoiseChannels.parse(noise)  # the declared settings (field paths, ranges)
+        clean = channels.given()
+        for key, (m, s) in clean.items():
             sl, k = slots[key]
             mean[sl], std[sl] = m * k, s * k
-            clean[key] = [m, s]
         return cls(mean, std, clean)
 
     def draw(self, seed: int, n_steps: int) -> np.ndarray:

@@ -30,66 +30,19 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from models.dynamics import Dynamics
-from models.errors import InvalidRequestError, UVMSPlannerError
+from models.errors import UVMSPlannerError
 from models.robot import Robot
 from planner.plan_result import Plan
 from planner.replan import replan
 from planner.simulation.references import References, interp_columns
+from planner.simulation.settings import ReplanPolicy
 
 __all__ = ["ReplanPolicy", "Replanner"]
-
-
-@dataclass(frozen=True)
-class ReplanPolicy:
-    """How the closed loop meets faults its plan was not told of (see the module notes).
-
-    Attributes
-    ----------
-    detection_delay
-        Seconds [s] from a fault to the controller knowing of it, ``>= 0`` (default 0.2).
-    replan
-        Ask for a re-plan at each detection (False: only the allocation adapts).
-    latency
-        Seconds [s] from the request to the switch, ``>= 0``; None (default): the
-        re-plan's measured wall time.
-    start
-        ``"measured"`` (the measurement at detection) or ``"reference"`` (the flown
-        plan's state at detection).
-    method, options
-        The re-plan's method and options (default the plan's, see :func:`planner.replan`).
-    time_budget
-        Wall-time budget of each re-plan [s] (None: none).
-    """
-
-    detection_delay: float = 0.2
-    replan: bool = True
-    latency: float | None = None
-    start: str = "measured"
-    method: str | None = None
-    options: Mapping[str, Any] | None = None
-    time_budget: float | None = None
-
-    def __post_init__(self) -> None:
-        if self.start not in ("measured", "reference"):
-            raise InvalidRequestError(
-                f"replanning.start: {self.start!r}; allowed: 'measured', 'reference'",
-                field="replanning.start",
-            )
-        for name in ("detection_delay", "latency"):
-            value = getattr(self, name)
-            if name == "latency" and value is None:
-                continue
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
-                raise InvalidRequestError(
-                    f"replanning.{name}: must be >= 0 s, got {value!r}", field=f"replanning.{name}"
-                )
 
 
 class Replanner:

@@ -174,7 +174,7 @@ BAD_CASES = [
     (
         "non-finite",
         lambda d: d["thrusters"][0].__setitem__("position", [0.0, float("nan"), 0.0]),
-        "thrusters[0].position",
+        "thrusters[0].position[1]",  # the entry, as in requests
         "finite",
     ),
     (
@@ -308,13 +308,13 @@ HUGE = {
     "huge integer": (("vehicle",), "mass", 10**400, "vehicle.mass"),
     "link mass": (("joints", 1, "link"), "mass", 1e30, "joints[1].link.mass"),
     "link length": (("joints", 0, "link"), "length", 1e-300, "joints[0].link.length"),
-    "position": (("thrusters", 0), "position", [1e308, 0, 0], "thrusters[0].position"),
+    "position": (("thrusters", 0), "position", [1e308, 0, 0], "thrusters[0].position[0]"),
     "limits": (("thrusters", 0), "limits", [-1e300, 1e300], "thrusters[0].limits"),
     "narrow limits": (("thrusters", 0), "limits", [0.0, 1e-300], "thrusters[0].limits"),
     "torque limits": (("joints", 0), "torque_limits", [-1e9, 1e9], "joints[0].torque_limits"),
     "density": (("environment",), "water_density", 1e308, "environment.water_density"),
-    "damping": (("vehicle",), "quadratic_damping", [1e300] * 6, "vehicle.quadratic_damping"),
-    "ee offset": (("end_effector",), "offset", [0, 0, -1e200], "end_effector.offset"),
+    "damping": (("vehicle",), "quadratic_damping", [1e300] * 6, "vehicle.quadratic_damping[0]"),
+    "ee offset": (("end_effector",), "offset", [0, 0, -1e200], "end_effector.offset[2]"),
 }
 
 

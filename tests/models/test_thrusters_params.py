@@ -174,7 +174,7 @@ def test_preset_files_are_strict(tmp_path):
     (tmp_path / "extra.toml").write_text(text + "max_rpm = 1432.0\n")
     with pytest.raises(RobotDescriptionError) as err:
         _read_preset(tmp_path / "extra.toml")
-    assert err.value.field == "thruster_params.max_rpm" and "allowed keys" in str(err.value)
+    assert err.value.field == "thruster_params.max_rpm" and "unknown key" in str(err.value)
     lines = [ln for ln in text.splitlines() if not ln.startswith("inertia")]
     (tmp_path / "missing.toml").write_text("\n".join(lines))
     with pytest.raises(RobotDescriptionError) as err:
