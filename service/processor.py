@@ -15,7 +15,10 @@ server: queueing time is part of it. The rest is passed to the planner as its bu
 request whose budget is spent before planning starts, or whose plan comes back after it,
 is answered ``timed_out``.
 
-A request that cannot be planned in the time left is refused up front (``timed_out``,
+A request is prepared first (:func:`planner.prepare`: the served robot and its dynamics,
+the task within this service's size limits, the start state checked against the robot;
+milliseconds once a worker is warm), then admitted. One that cannot be planned in the
+time left is refused then, before any planning (``timed_out``,
 "refused: ..."): each method states a lower bound of its cost
 (:meth:`planner.methods.base.PlanningMethod.cost`; the closed forms' model is measured
 on the 2-core reference machine and halved, see :mod:`planner.methods._closed_form`), so

@@ -23,6 +23,9 @@ from service.processor import RequestProcessor
 from service.replies import REPLIES
 from service.server import PlannerServer
 
+#: Plans and checks closed-form references through the processor: ~4 s with its fixture.
+pytestmark = pytest.mark.slow
+
 SCHEMAS = Path(wire.__file__).parent / "schemas"
 ROBOT = "paper-uvms"
 
