@@ -7,6 +7,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from models.declared import unknown_key
 from models.errors import InvalidRequestError
 from models.robot import Robot
 
@@ -79,7 +80,7 @@ def resolve_gains(
     for key, val in gains.items():
         if key not in out:
             raise InvalidRequestError(
-                f"gains.{key}: unknown key for controller {controller!r}; allowed: {allowed}",
+                f"{unknown_key(f'gains.{key}', out)} (controller {controller!r})",
                 field=f"gains.{key}",
             )
         shape = () if key == "k_sat" else (robot.n_dof,)
