@@ -24,9 +24,11 @@ for the value's path and an optional ``sub`` path appended to the field (``.shap
 
 from __future__ import annotations
 
+import functools
 import re
 import typing
 from collections.abc import Mapping
+from contextvars import ContextVar
 from typing import Annotated, Any, ClassVar, TypeVar
 
 from pydantic import (
@@ -35,11 +37,12 @@ from pydantic import (
     ConfigDict,
     Field,
     Strict,
+    TypeAdapter,
     ValidationError,
 )
 from pydantic_core import PydanticCustomError
 
-from models.errors import InvalidRequestError, UnknownNameError
+from models.errors import InvalidRequestError, UnknownNameError, UVMSPlannerError
 
 __all__ = [
     "HERE",
@@ -54,6 +57,8 @@ __all__ = [
     "full_match",
     "join_path",
     "request_error",
+    "unknown_key",
+    "validate_nested",
 ]
 
 #: Placeholder for the value's path in custom error messages (replaced when reported).
@@ -186,16 +191,28 @@ def _allowed(cls: type[BaseModel] | None) -> list[str]:
     return sorted((f.alias or n) for n, f in cls.model_fields.items())
 
 
-def _describe(err: Mapping[str, Any], path: str, model: type[BaseModel] | None) -> str:
+def unknown_key(path: str, allowed: Any = (), root: str = "the request") -> str:
+    """The one wording of an unknown key, for every declared model and reader:
+    ``"task.speed: unknown key 'speed' in task; allowed: ['name', 'params']"``.
+
+    ``path`` is the key's full path, ``allowed`` the keys allowed beside it (none: not
+    listed), ``root`` what a top-level key is in (``"the request"``, ``"the manifest"``)."""
+    parent, _, key = path.rpartition(".")
+    listed = sorted(allowed)
+    tail = f"; allowed: {listed}" if listed else ""
+    return f"{path}: unknown key {key!r} in {parent or root}{tail}"
+
+
+def _describe(
+    err: Mapping[str, Any], path: str, model: type[BaseModel] | None, root: str = "the request"
+) -> str:
     kind, ctx, value = err["type"], err.get("ctx") or {}, err.get("input")
-    where = path or "the request"
+    where = path or root
     parent, _, key = path.rpartition(".")
     if kind == "missing":
-        return f"{path}: missing required key {key!r} in {parent or 'the request'}"
+        return f"{path}: missing required key {key!r} in {parent or root}"
     if kind == "extra_forbidden":
-        allowed = _allowed(model)
-        tail = f"; allowed: {allowed}" if allowed else ""
-        return f"{path}: unknown key {key!r} in {parent or 'the request'}{tail}"
+        return unknown_key(path, _allowed(model), root)
     bounds = {
         "greater_than": (">", "gt"),
         "greater_than_equal": (">=", "ge"),
@@ -229,7 +246,7 @@ def _describe(err: Mapping[str, Any], path: str, model: type[BaseModel] | None) 
 
 def request_error(
     exc: ValidationError, prefix: str = "", model: type[BaseModel] | None = None
-) -> InvalidRequestError:
+) -> UVMSPlannerError:
     """The first error of a :class:`pydantic.ValidationError` as our exception.
 
     Parameters
@@ -239,18 +256,58 @@ def request_error(
     prefix
         Request path of the validated value (``"options"``); empty for a whole request.
     model
-        The model class that was validated (to list allowed keys).
+        The model class that was validated (to list allowed keys; a :class:`Declared`
+        model's ``root`` names the top level and its ``error`` is the class raised, an
+        unknown name aside).
     """
     err = exc.errors(include_url=False)[0]
     loc = tuple(p for p in err["loc"] if not _is_marker(p))
     ctx = err.get("ctx") or {}
+    root = getattr(model, "root", "the request")
     field = join_path(prefix, loc) + str(ctx.get("sub", ""))
     if err["type"] in ("invalid", "unknown_name"):
-        message = str(ctx["message"]).replace(HERE, join_path(prefix, loc) or "the request")
+        message = str(ctx["message"]).replace(HERE, join_path(prefix, loc) or root)
     else:
-        message = _describe(err, join_path(prefix, loc), _model_at(model, loc) if model else None)
-    cls = UnknownNameError if err["type"] == "unknown_name" else InvalidRequestError
+        found = _model_at(model, loc) if model else None
+        message = _describe(err, join_path(prefix, loc), found, root)
+    cls = getattr(model, "error", InvalidRequestError)
+    if err["type"] == "unknown_name":
+        cls = UnknownNameError
     return cls(message, field=field or None)
+
+
+def validate_nested(kind: Any, value: Any) -> Any:
+    """``value`` validated as ``kind`` (a model class or any type) from inside another
+    model's validator: the first error is re-raised as a custom error at the current path
+    (its message and ``field`` then name the full path, ``options.kp``), an unknown name
+    staying an :class:`~models.errors.UnknownNameError`.
+
+    For a field whose type depends on another field (a method's options, a named task's
+    parameters)."""
+    if isinstance(kind, type) and isinstance(value, kind):
+        return value
+    model = kind if isinstance(kind, type) and issubclass(kind, BaseModel) else None
+    token = _NESTED.set(True)  # a DeclaredRoot's constructor leaves its error to us
+    try:
+        if model is not None:
+            return model.model_validate(value)
+        return _adapter(kind).validate_python(value)
+    except ValidationError as exc:
+        err = request_error(exc, HERE, model)
+        kind_name = "unknown_name" if isinstance(err, UnknownNameError) else "invalid"
+        sub = (err.field or HERE)[len(HERE) :]
+        raise custom_error(err.message, sub=sub, kind=kind_name) from None
+    finally:
+        _NESTED.reset(token)
+
+
+#: Set while :func:`validate_nested` validates (this thread or task only).
+_NESTED: ContextVar[bool] = ContextVar("declared_nested", default=False)
+
+
+@functools.cache
+def _adapter(kind: Any) -> TypeAdapter:
+    return TypeAdapter(kind)
 
 
 class Declared(BaseModel):
@@ -272,6 +329,10 @@ class Declared(BaseModel):
         validate_default=False,
     )
     where: ClassVar[str] = ""
+    #: What a top-level key is in, in messages.
+    root: ClassVar[str] = "the request"
+    #: The exception raised for a bad value (an unknown name: UnknownNameError).
+    error: ClassVar[type[UVMSPlannerError]] = InvalidRequestError
 
     @classmethod
     def parse(cls: type[M], data: Any, where: str | None = None) -> M:
@@ -288,8 +349,8 @@ class Declared(BaseModel):
         if data is None:
             data = {}
         if not isinstance(data, Mapping):
-            raise InvalidRequestError(
-                f"{prefix or 'the request'} must be a JSON object, got {type(data).__name__}",
+            raise cls.error(
+                f"{prefix or cls.root} must be a JSON object, got {type(data).__name__}",
                 field=prefix or None,
             )
         try:
@@ -312,4 +373,6 @@ class DeclaredRoot(Declared):
         try:
             super().__init__(**data)
         except ValidationError as exc:
+            if _NESTED.get():  # inside validate_nested: it names the path
+                raise
             raise request_error(exc, type(self).where, type(self)) from None

@@ -32,10 +32,12 @@ from typing import Any
 
 import zenoh
 
+from models import json_codec
 from models.errors import InvalidRequestError
 
 __all__ = [
     "DEFAULT_ENDPOINT",
+    "DEFAULT_PREFIX",
     "MESSAGE_SIZE_KEY",
     "client_config",
     "load_config",
@@ -44,6 +46,8 @@ __all__ = [
 
 #: Where the embedded router listens, and where clients connect, by default.
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+#: The key-space prefix of a service by default (``<prefix>/plan``, ``<prefix>/check``, ...).
+DEFAULT_PREFIX = "uvms/planner"
 
 #: Zenoh's configuration key for the largest message a session receives [bytes].
 MESSAGE_SIZE_KEY = "transport/link/rx/max_message_size"
@@ -66,7 +70,7 @@ def load_config(config: ConfigLike) -> zenoh.Config:
         return config
     try:
         if isinstance(config, Mapping):
-            return zenoh.Config.from_json5(json.dumps(config))
+            return zenoh.Config.from_json5(json_codec.dumps(config))
         text = os.fspath(config)
         if isinstance(config, str) and text.lstrip().startswith("{"):
             return zenoh.Config.from_json5(text)
@@ -84,7 +88,7 @@ def _get(cfg: zenoh.Config, key: str) -> Any:
 
 
 def _set(cfg: zenoh.Config, key: str, value: Any) -> None:
-    cfg.insert_json5(key, json.dumps(value))
+    cfg.insert_json5(key, json_codec.dumps(value))
 
 
 def _endpoints(value: str | Sequence[str] | None) -> list[str]:
