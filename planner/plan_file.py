@@ -184,7 +184,9 @@ def _read_data(zf: zipfile.ZipFile, header: _Header, path: str, name: str) -> np
     return arr if name == "meta" else arr.astype(np.float64)  # native byte order
 
 
-def _read_archive(path: str) -> dict[str, np.ndarray]:
+def _read_archive(path: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The arrays and the metadata: every header first, then the metadata (a file of
+    another format says so before its shapes are judged), the shapes, the arrays."""
     try:
         zf = zipfile.ZipFile(path)
     except FileNotFoundError:
@@ -208,8 +210,9 @@ def _read_archive(path: str) -> dict[str, np.ndarray]:
             headers[name] = _read_header(zf, info, path, name)
         if "meta" not in headers:
             raise _fail(path, "meta", "no 'meta' entry: not a uvms-planner plan")
-        _check_shapes(path, {k: h.shape for k, h in headers.items() if k != "meta"})
-        return {name: _read_data(zf, h, path, name) for name, h in headers.items()}
+        meta = _read_meta(path, _read_data(zf, headers.pop("meta"), path, "meta"))
+        _check_shapes(path, {k: h.shape for k, h in headers.items()})
+        return {name: _read_data(zf, h, path, name) for name, h in headers.items()}, meta
 
 
 def _check_shapes(path: str, shapes: dict[str, tuple[int, ...]]) -> None:
@@ -304,7 +307,6 @@ def read_plan_file(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict
         message names the file and ``field`` the member or metadata field.
     """
     text = os.fspath(path)
-    members = _read_archive(text)
-    meta = _read_meta(text, members.pop("meta"))
+    members, meta = _read_archive(text)
     _check_values(text, members)
     return members, meta
