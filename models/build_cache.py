@@ -41,6 +41,14 @@ class BuildCache(Generic[V]):
                 self._items.popitem(last=False)
         return kept
 
+    def peek(self, key: Hashable) -> V | None:
+        """The object kept for ``key`` (marked most recently used), or None; never builds."""
+        with self._lock:
+            hit = self._items.get(key)
+            if hit is not None:
+                self._items.move_to_end(key)
+            return hit
+
     def __len__(self) -> int:
         with self._lock:
             return len(self._items)

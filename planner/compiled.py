@@ -8,8 +8,11 @@ the robot's :class:`models.Dynamics` for one configuration, compiled with the sy
 ``$UVMS_PLANNER_CACHE``), keyed by what determines the code: the robot's numbers apart
 from its actuator limits (those are inputs), the dynamics' switches, the configuration and
 the source version. A second plan of the same configuration finds the loaded Functions in
-memory; a second process loads the shared libraries from disk. Without a C compiler the
-serialised (interpreted, slower) Functions are stored instead, with a one-line warning.
+memory; a second process loads the shared libraries from disk. A set missing from the
+disk is served interpreted while it compiles in the background
+(:func:`problems.trajectory.stage_functions.load_stage_functions`). Without a C compiler
+the serialised (interpreted, slower) Functions are stored instead, with a one-line
+warning.
 In memory the loaded Functions are kept with their :class:`~models.Dynamics` object (a
 weak mapping: they go when it goes), so a plan finds them without hashing the robot again,
 and they never take a place in the solver cache's in-memory LRU (which holds assembled
@@ -37,7 +40,8 @@ from models.dynamics import Dynamics
 from models.errors import SolverError
 from problems.trajectory.build import code_sources
 from problems.trajectory.cache import SolverCache, default_cache
-from problems.trajectory.compile import compiler_available, load_functions, store_functions
+from problems.trajectory.compile import compiler_available
+from problems.trajectory.stage_functions import load_stage_functions
 
 __all__ = [
     "COMPILER",
@@ -134,27 +138,15 @@ def closed_form_functions(
             "code": _code_version(tuple(sources)),
         }
     )
-    with cache.key_lock(key):
-        entry = cache.entry(key)
-        if entry is None:
-
-            def build_entry(folder: Path) -> dict[str, Any]:
-                funcs = build()
-                files = store_functions(
-                    funcs, folder, compile=compile_code, compiler=COMPILER, flags=COMPILER_FLAGS
-                )
-                return {
-                    "kind": _KIND,
-                    "robot": dyn.robot.name,
-                    "config": config,
-                    "compiled": compile_code,
-                    "files": files,
-                    "casadi": ca.__version__,
-                }
-
-            entry = cache.publish(key, build_entry)
-        folder, meta = entry
-        found = load_functions(folder, meta["files"])
+    found = load_stage_functions(  # compiled in the background on a miss: no plan waits
+        cache,
+        key,
+        build,
+        compile=compile_code,
+        compiler=COMPILER,
+        flags=COMPILER_FLAGS,
+        meta={"kind": _KIND, "robot": dyn.robot.name, "config": config, "casadi": ca.__version__},
+    ).functions
     with _LOADED_LOCK:
         return _LOADED.setdefault(dyn, {}).setdefault(fast, found)
 

@@ -20,10 +20,16 @@ Building (once per robot, ``N`` and build options):
   ``P`` (stage-wise ordering).
 * :mod:`~problems.trajectory.assembly` -- the mapped stage functions and the
   hand-assembled exact gradient, Jacobian and Hessian given to IPOPT.
-* :mod:`~problems.trajectory.compile`, :mod:`~problems.trajectory.cache` and
-  :mod:`~problems.trajectory.build` -- compiled stage code, cached on disk under a
-  content hash (a second process loads it in well under a second);
-  :mod:`~problems.trajectory.built` -- what a build keeps in memory.
+* :mod:`~problems.trajectory.compile`, :mod:`~problems.trajectory.cache` (with its size
+  cap, :mod:`~problems.trajectory.eviction`) and :mod:`~problems.trajectory.build` --
+  compiled stage code, cached on disk under a content hash (a second process loads it
+  in well under a second); :mod:`~problems.trajectory.built` -- what a build keeps in
+  memory.
+* :mod:`~problems.trajectory.stage_functions`, :mod:`~problems.trajectory.background`
+  and :mod:`~problems.trajectory.compile_job` -- a build that misses the disk is served
+  by the interpreted stage functions at once while a separate process compiles them
+  (one compile per key across processes, none lost), then swapped: no request waits
+  for the compiler.
 
 Solving (numbers in, result out; :mod:`~problems.trajectory.nlp` runs the steps):
 

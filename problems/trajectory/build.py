@@ -3,7 +3,9 @@
 The compiled stage functions do not depend on ``N``, so one on-disk entry (key: robot
 fingerprint without its actuator limits, build options, compiler found, source version)
 serves every horizon and every set of actuator limits (they are bounds and scalings in
-the numbers of a solve); the assembled NLP is kept in memory per ``N``.
+the numbers of a solve); the assembled NLP is kept in memory per ``N``. An entry missing
+from the disk is served by the interpreted stage functions while it compiles in the
+background (:mod:`problems.trajectory.stage_functions`): no build waits for the compiler.
 """
 
 from __future__ import annotations
@@ -11,7 +13,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import inspect
-import time
 import warnings
 from pathlib import Path
 from types import ModuleType
@@ -28,9 +29,10 @@ from models.geometry import CollisionModel, EnvironmentLayout
 from models.robot import Robot
 from problems.trajectory.built import BuiltNLP
 from problems.trajectory.cache import SolverCache
-from problems.trajectory.compile import compiler_available, load_functions, store_functions
+from problems.trajectory.compile import compiler_available
 from problems.trajectory.layout import NLPLayout
 from problems.trajectory.options import NLPOptions
+from problems.trajectory.stage_functions import load_stage_functions
 from problems.trajectory.transcription import transcribe
 
 __all__ = ["build_nlp", "code_sources", "code_version", "collision_model"]
@@ -66,7 +68,8 @@ def build_nlp(
     robot: Robot, N: int, options: NLPOptions, cache: SolverCache
 ) -> tuple[BuiltNLP, str]:
     """The built NLP for ``robot``, ``N`` intervals and ``options``, and where it came
-    from: ``"memory"``, ``"disk"`` (compiled code loaded) or ``"miss"`` (compiled now)."""
+    from: ``"memory"``, ``"disk"`` (compiled code loaded) or ``"miss"`` (made now; the
+    stage functions are interpreted until their compile, in the background, swaps in)."""
     compile_code = options.jit and compiler_available(options.compiler)
     if options.jit and not compile_code:
         warnings.warn(
@@ -85,13 +88,9 @@ def build_nlp(
         }
     )
     mkey = f"{fkey}:N={N}"
-    core = cache.get(mkey)
-    if core is not None:
-        return core, "memory"
-    with cache.key_lock(fkey):
-        core = cache.get(mkey)
-        if core is not None:
-            return core, "memory"
+    made: list[str] = []
+
+    def build() -> BuiltNLP:
         dyn = Dynamics(robot)
         collision = collision_model(robot, options)
         layout = NLPLayout(
@@ -104,19 +103,28 @@ def build_nlp(
             n_env=collision.layout.size if collision is not None else 0,
             current=options.current,
         )
-        found = cache.entry(fkey)
-        hit = "disk"
-        if found is None:
-            hit = "miss"
-            builder = _entry_builder(robot, dyn, layout, options, compile_code, collision)
-            found = cache.publish(fkey, builder)
-        folder, meta = found
-        functions = load_functions(folder, meta["files"])
-        core = BuiltNLP(
-            robot, dyn, layout, options, functions, bool(meta["compiled"]), meta, collision
+        known = cache.stages.peek(fkey) is not None  # loaded for another N before
+        stage = load_stage_functions(
+            cache,
+            fkey,
+            lambda: [f for b in transcribe(dyn, layout, collision).blocks() for f in b.functions()],
+            compile=compile_code,
+            compiler=options.compiler,
+            flags=options.compiler_flags,
+            meta={
+                "kind": _KIND,
+                "robot": robot.name,
+                "fingerprint": robot.fingerprint(actuator_limits=False),
+                "options": options.key(),
+                "casadi": ca.__version__,
+            },
         )
-        cache.put(mkey, core)
-    return core, hit
+        made.append("disk" if stage.compiled and (known or stage.hit == "disk") else "miss")
+        return BuiltNLP(robot, dyn, layout, options, stage, collision)
+
+    with cache.key_lock(mkey):  # one build per (entry, N) at a time
+        core = cache.memory.get(mkey, build)
+    return core, made[0] if made else "memory"
 
 
 def collision_model(robot: Robot, options: NLPOptions) -> CollisionModel | None:
@@ -132,42 +140,3 @@ def collision_model(robot: Robot, options: NLPOptions) -> CollisionModel | None:
         exact=False,
         seabed=options.seabed_rows,
     )
-
-
-def _entry_builder(
-    robot: Robot,
-    dyn: Dynamics,
-    layout: NLPLayout,
-    options: NLPOptions,
-    compile_code: bool,
-    collision: CollisionModel | None,
-):
-    """``build(folder) -> meta`` for :meth:`SolverCache.publish`: transcribe, then compile
-    (or serialise) the stage functions into ``folder``."""
-
-    def build_entry(folder: Path) -> dict:
-        t1 = time.perf_counter()
-        tr = transcribe(dyn, layout, collision)
-        funcs = [f for b in tr.blocks() for f in b.functions()]
-        t_sym = time.perf_counter() - t1
-        files = store_functions(
-            funcs,
-            folder,
-            compile=compile_code,
-            compiler=options.compiler,
-            flags=options.compiler_flags,
-        )
-        return {
-            "kind": _KIND,
-            "robot": robot.name,
-            "fingerprint": robot.fingerprint(actuator_limits=False),
-            "options": options.key(),
-            "compiled": compile_code,
-            "files": files,
-            "instructions": {f.name(): f.n_instructions() for f in funcs},
-            "symbolic_seconds": t_sym,
-            "compile_seconds": time.perf_counter() - t1 - t_sym,
-            "casadi": ca.__version__,
-        }
-
-    return build_entry

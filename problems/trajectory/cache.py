@@ -11,8 +11,17 @@ A :class:`SolverCache` keeps
   in a temporary folder, then renamed), so concurrent builders never see half an entry;
   if two processes build the same key, the first rename wins and the other's copy is
   discarded.
-* **in memory**, a small dict of ready objects (assembled NLPs with their IPOPT
-  instances), least recently used evicted first.
+* **in memory**, :attr:`SolverCache.memory`, a :class:`models.build_cache.BuildCache`
+  of ready objects (assembled NLPs with their IPOPT instances), least recently used
+  evicted first, and :attr:`SolverCache.stages`, the Functions of each entry
+  (:class:`~problems.trajectory.stage_functions.StageFunctions`).
+
+A build that misses the disk compiles **in the background** by default
+(``compile_mode = "background"``, or ``$UVMS_PLANNER_COMPILE``): its first solves run the
+interpreted Functions while a separate process compiles them, then swap
+(:mod:`problems.trajectory.stage_functions`, :mod:`problems.trajectory.background`: one
+compile per key across processes sharing the folder, none lost). ``"wait"`` compiles
+before the build returns, as before.
 
 The on-disk cache has a size cap: ``max_disk_mb`` (default ``$UVMS_PLANNER_CACHE_MAX_MB``,
 else :data:`DEFAULT_MAX_MB` = 512 MiB; an entry of the paper robot is about 0.6 MB). After
@@ -38,39 +47,47 @@ import contextlib
 import functools
 import hashlib
 import json
-import math
 import os
 import platform
 import shutil
+import subprocess
 import tempfile
 import threading
 import time
-from collections import OrderedDict
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-try:
-    import fcntl
-except ImportError:  # pragma: no cover - not POSIX: evictions are not serialised
-    fcntl = None  # type: ignore[assignment]
-
 import casadi as ca
 
+from models.build_cache import BuildCache
 from models.errors import InvalidRequestError
+from problems.trajectory.eviction import DEFAULT_MAX_MB, MAX_MB_ENV_VAR, evict, size_cap
 
-__all__ = ["DEFAULT_MAX_MB", "ENV_VAR", "MAX_MB_ENV_VAR", "SolverCache", "default_cache"]
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: no background compiles
+    fcntl = None  # type: ignore[assignment]
+
+__all__ = [
+    "COMPILE_MODES",
+    "COMPILE_MODE_ENV",
+    "DEFAULT_MAX_MB",
+    "ENV_VAR",
+    "MAX_MB_ENV_VAR",
+    "SolverCache",
+    "default_cache",
+]
 
 ENV_VAR = "UVMS_PLANNER_CACHE"
-#: Environment variable of the on-disk size cap [MiB].
-MAX_MB_ENV_VAR = "UVMS_PLANNER_CACHE_MAX_MB"
-#: Default on-disk size cap [MiB].
-DEFAULT_MAX_MB = 512.0
+#: Environment variable of the default ``compile_mode``.
+COMPILE_MODE_ENV = "UVMS_PLANNER_COMPILE"
+#: ``"background"``: a miss is served interpreted while it compiles; ``"wait"``: a miss
+#: compiles before the build returns.
+COMPILE_MODES = ("background", "wait")
+#: Sets of Functions kept in memory (each one entry's; an assembled NLP holds its own).
+_STAGE_ENTRIES = 32
 _META = "meta.json"
-_LOCK = ".lock"
-_EVICTED = ".evicted-"
-#: A hidden build folder older than this [s] was left by a builder that died.
-_STALE_BUILD_SECONDS = 3600.0
 
 
 class SolverCache:
@@ -91,6 +108,10 @@ class SolverCache:
         publication); ``None``: ``$UVMS_PLANNER_CACHE_MAX_MB``, else :data:`DEFAULT_MAX_MB`.
     eviction_grace
         An entry used less than this long ago [s] is never evicted.
+    compile_mode
+        ``"background"`` or ``"wait"`` (module docstring); ``None``:
+        ``$UVMS_PLANNER_COMPILE``, else ``"background"`` (``"wait"`` for a cache that is
+        not persistent, or where the platform has no advisory locks).
     """
 
     def __init__(
@@ -101,6 +122,7 @@ class SolverCache:
         max_memory_entries: int = 8,
         max_disk_mb: float | None = None,
         eviction_grace: float = 60.0,
+        compile_mode: str | None = None,
     ) -> None:
         if (
             isinstance(max_memory_entries, bool)
@@ -119,16 +141,19 @@ class SolverCache:
             root = Path(directory) if directory is not None else self.default_directory()
         self._directory = root.expanduser()
         self._max = max_memory_entries
-        self.max_disk_bytes = int(_size_cap(max_disk_mb) * 2**20)
+        self.max_disk_bytes = int(size_cap(max_disk_mb) * 2**20)
         if not (isinstance(eviction_grace, int | float) and eviction_grace >= 0.0):
             raise InvalidRequestError(
                 f"eviction_grace: must be a number of seconds >= 0, got {eviction_grace!r}",
                 field="eviction_grace",
             )
         self.eviction_grace = float(eviction_grace)
-        self._memory: OrderedDict[str, Any] = OrderedDict()
+        self.compile_mode = _compile_mode(compile_mode, self.persistent)
+        self.memory: BuildCache[Any] = BuildCache(max_memory_entries)
+        self.stages: BuildCache[Any] = BuildCache(_STAGE_ENTRIES)  # StageFunctions
         self._lock = threading.RLock()
         self._key_locks: dict[str, threading.Lock] = {}
+        self._jobs: list[tuple[Any, subprocess.Popen]] = []  # (StageFunctions, job)
 
     # -- locations ----------------------------------------------------------------------
     @staticmethod
@@ -157,24 +182,40 @@ class SolverCache:
     # -- in memory ----------------------------------------------------------------------
     def get(self, key: str) -> Any | None:
         """The in-memory object for ``key`` or ``None``."""
-        with self._lock:
-            if key in self._memory:
-                self._memory.move_to_end(key)
-                return self._memory[key]
-        return None
+        return self.memory.peek(key)
 
-    def put(self, key: str, value: Any) -> None:
-        """Keep ``value`` in memory under ``key`` (evicting the least recently used)."""
-        with self._lock:
-            self._memory[key] = value
-            self._memory.move_to_end(key)
-            while len(self._memory) > self._max:
-                self._memory.popitem(last=False)
+    def put(self, key: str, value: Any) -> Any:
+        """Keep ``value`` in memory under ``key`` unless an object is kept there already
+        (evicting the least recently used); returns the one kept."""
+        return self.memory.get(key, lambda: value)
 
     def key_lock(self, key: str) -> threading.Lock:
         """A lock per key, so two threads of one process do not build the same entry."""
         with self._lock:
             return self._key_locks.setdefault(key, threading.Lock())
+
+    # -- background compiles ----------------------------------------------------------------
+    def track(self, stage: Any, proc: subprocess.Popen) -> None:
+        """Record a background compile started for this cache (see :meth:`wait_compiles`)."""
+        with self._lock:
+            self._jobs = [(s, p) for s, p in self._jobs if s.pending] + [(stage, proc)]
+
+    def pending_compiles(self) -> list[str]:
+        """Keys whose background compile started here has not finished."""
+        with self._lock:
+            return [stage.key for stage, _ in self._jobs if stage.pending]
+
+    def wait_compiles(self, timeout: float | None = None) -> bool:
+        """Wait until the background compiles started here have finished and been
+        swapped in; False if ``timeout`` [s] ran out first."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        with self._lock:
+            jobs = list(self._jobs)
+        for stage, _ in jobs:
+            left = None if deadline is None else max(deadline - time.monotonic(), 0.0)
+            if not stage.wait(left):
+                return False
+        return True
 
     # -- on disk ------------------------------------------------------------------------
     def entry(self, key: str) -> tuple[Path, dict] | None:
@@ -220,78 +261,14 @@ class SolverCache:
         self.evict(keep=key)
         return found
 
-    def _usage(self) -> list[tuple[float, int, str]]:
-        """``(last use, size in bytes, key)`` of every complete entry, oldest first."""
-        out = []
-        for folder in self._directory.iterdir():
-            if folder.name.startswith(".") or not folder.is_dir():
-                continue
-            try:
-                used = (folder / _META).stat().st_mtime
-                size = sum(f.stat().st_size for f in folder.iterdir() if f.is_file())
-            except OSError:  # incomplete, or being evicted by another process
-                continue
-            out.append((used, size, folder.name))
-        return sorted(out)
-
-    def _remove_leftovers(self, now: float) -> None:
-        """Folders of evictions and builds that a dead process left behind."""
-        for folder in self._directory.iterdir():
-            if not folder.name.startswith(".") or not folder.is_dir():
-                continue
-            with contextlib.suppress(OSError):
-                evicted = folder.name.startswith(_EVICTED)
-                if evicted or now - folder.stat().st_mtime > _STALE_BUILD_SECONDS:
-                    shutil.rmtree(folder, ignore_errors=True)
-
     def evict(self, keep: str | None = None) -> list[str]:
         """Delete least recently used entries until the rest fit in ``max_disk_bytes``.
 
         ``keep`` and entries used within ``eviction_grace`` seconds are never deleted (the
-        cap may then be exceeded until they age). Returns the evicted keys.
+        cap may then be exceeded until they age). Returns the evicted keys
+        (:func:`problems.trajectory.eviction.evict`).
         """
-        if not self._directory.is_dir():
-            return []
-        self._remove_leftovers(time.time())
-        if sum(size for _, size, _ in self._usage()) <= self.max_disk_bytes:
-            return []  # the common case: no lock taken, no lock file made
-        removed: list[str] = []
-        with self._eviction_lock():
-            now = time.time()
-            usage = self._usage()
-            total = sum(size for _, size, _ in usage)
-            for _, size, key in usage:
-                if total <= self.max_disk_bytes:
-                    break
-                folder = self._directory / key
-                try:  # the mark may have moved since it was listed: look again
-                    recent = now - (folder / _META).stat().st_mtime < self.eviction_grace
-                except OSError:
-                    continue
-                if key == keep or recent:
-                    continue
-                gone = self._directory / f"{_EVICTED}{key[:16]}-{os.getpid()}-{time.time_ns()}"
-                try:
-                    os.rename(folder, gone)  # atomic: readers see the whole entry or none
-                except OSError:
-                    continue
-                shutil.rmtree(gone, ignore_errors=True)
-                total -= size
-                removed.append(key)
-        return removed
-
-    @contextlib.contextmanager
-    def _eviction_lock(self) -> Iterator[None]:
-        """An exclusive advisory lock on ``<directory>/.lock`` (no-op where unsupported)."""
-        if fcntl is None:  # pragma: no cover
-            yield
-            return
-        with open(self._directory / _LOCK, "a+b") as fh:
-            fcntl.flock(fh, fcntl.LOCK_EX)
-            try:
-                yield
-            finally:
-                fcntl.flock(fh, fcntl.LOCK_UN)
+        return evict(self._directory, self.max_disk_bytes, self.eviction_grace, keep)
 
     def entries(self) -> list[dict]:
         """Metadata of every complete on-disk entry (with ``size_bytes``)."""
@@ -312,8 +289,8 @@ class SolverCache:
     def clear(self, *, memory: bool = True, disk: bool = False) -> None:
         """Drop the in-memory objects and/or delete the on-disk entries."""
         if memory:
-            with self._lock:
-                self._memory.clear()
+            self.memory = BuildCache(self._max)
+            self.stages = BuildCache(_STAGE_ENTRIES)
         if disk and self._directory.is_dir():
             for folder in self._directory.iterdir():
                 ours = (folder / _META).exists() or folder.name.startswith(".")
@@ -323,31 +300,23 @@ class SolverCache:
     def __repr__(self) -> str:
         return (
             f"SolverCache(directory={str(self._directory)!r}, persistent={self.persistent}, "
-            f"in_memory={len(self._memory)})"
+            f"in_memory={len(self.memory)}, compile_mode={self.compile_mode!r})"
         )
 
 
-def _size_cap(max_disk_mb: float | None) -> float:
-    """The on-disk size cap [MiB]: the argument, else ``$UVMS_PLANNER_CACHE_MAX_MB``, else
-    :data:`DEFAULT_MAX_MB`."""
-    where = "max_disk_mb"
-    value: Any = max_disk_mb
+def _compile_mode(mode: str | None, persistent: bool) -> str:
+    """The compile mode: the argument, else ``$UVMS_PLANNER_COMPILE``, else
+    ``"background"`` (``"wait"`` when not persistent or without advisory locks)."""
+    where, value = "compile_mode", mode
     if value is None:
-        text = os.environ.get(MAX_MB_ENV_VAR)
-        if not text:
-            return DEFAULT_MAX_MB
-        where = MAX_MB_ENV_VAR
-        try:
-            value = float(text)
-        except ValueError:
-            value = text
-    ok = isinstance(value, int | float) and not isinstance(value, bool)
-    if not (ok and math.isfinite(value) and value > 0.0):
+        where, value = COMPILE_MODE_ENV, os.environ.get(COMPILE_MODE_ENV, "").strip() or None
+    if value is None:
+        return "background" if persistent and fcntl is not None else "wait"
+    if value not in COMPILE_MODES:
         raise InvalidRequestError(
-            f"{where}: the solver cache's size cap must be a number of MiB > 0, got {value!r}",
-            field=where,
+            f"{where}: must be one of {list(COMPILE_MODES)}, got {value!r}", field=where
         )
-    return float(value)
+    return value if fcntl is not None else "wait"
 
 
 @functools.lru_cache(maxsize=1)

@@ -133,7 +133,7 @@ def run_ipopt(
         ``settings.linear_solver`` for a missing HSL library, else ``solver``).
     """
     try:
-        key, S = core.checkout(options)
+        engine, key, S = core.checkout(options)
     except RuntimeError as exc:  # IPOPT refused its options while being made
         raise SolverError(
             f"IPOPT could not be set up: {str(exc).strip().splitlines()[-1]}", field="solver"
@@ -148,7 +148,7 @@ def run_ipopt(
         ipopt_time = time.perf_counter() - t_ip
         stats = S.stats()
     finally:
-        core.checkin(key, S)
+        core.checkin(engine, key, S)
     status = str(stats.get("return_status", "unknown"))
     iters = int(stats.get("iter_count", -1))
     if not 0 <= iters <= settings.max_iter:

@@ -18,6 +18,7 @@ TASK = {"name": "square", "params": {"harmonics": 8, "dt": 0.1}}
 @pytest.mark.skipif(not compiler_available(compiled.COMPILER), reason="no C compiler")
 def test_plans_use_compiled_libraries_published_in_the_solver_cache(paper_robot, paper_dyn):
     planner.plan(paper_robot, TASK, method="udmp-closed-form", dynamics=paper_dyn)
+    assert default_cache().wait_compiles(600)  # a miss compiles in the background
     entries = default_cache().entries()
     ours = [e for e in entries if e.get("kind") == "closed-form/functions" and e["compiled"]]
     files = {name for e in ours for name in e["files"].values()}

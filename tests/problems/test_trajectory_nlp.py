@@ -44,7 +44,9 @@ def nlp_cache(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def nlp(paper_robot, nlp_cache):
-    return TrajectoryNLP.build(paper_robot, N, cache=nlp_cache)
+    built = TrajectoryNLP.build(paper_robot, N, cache=nlp_cache)
+    assert nlp_cache.wait_compiles(900)  # a miss compiles in the background: wait for it
+    return built
 
 
 @pytest.fixture(scope="module")
