@@ -8,7 +8,7 @@ acceleration + vehicle-jerk penalty, plus drag, effort and smoothness terms. Opt
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,11 +19,10 @@ from planner.methods._nlp_replan import (
     horizon_intervals,
     reallocated_start,
 )
+from planner.methods._nlp_start import cold_start
 from planner.methods.base import MethodResult, PlanningMethod
 from planner.methods.catch_up import VELOCITY_TOL, catch_up_time, start_mismatch
 from planner.methods.context import PlanningContext
-from planner.methods.pseudoinverse import Pseudoinverse
-from planner.methods.udmp_closed_form import UDMPClosedForm
 from planner.requests.environment import Environment
 from planner.requests.options import NLPMethodOptions
 from planner.tasks import Task
@@ -33,8 +32,6 @@ from problems.trajectory.options import NLPOptions
 
 __all__ = ["DEFAULT_INTERVALS", "UDMPNLP", "default_intervals", "named_task_intervals"]
 
-#: Closed-form methods that may give the NLP its primal initial guess.
-_GUESSES = {"udmp-closed-form": UDMPClosedForm(), "pseudoinverse": Pseudoinverse()}
 #: Largest end-effector velocity mismatch at t = 0 [m/s] that is handed to the solver.
 _START_VELOCITY_JUMP = 0.05
 
@@ -117,6 +114,7 @@ class UDMPNLP(PlanningMethod):
         ee_ref = task.position(t)
         masks = interval_masks(robot, ctx.faults, t)
         hint = self._start_hint(ctx)
+        grid = grid_resolution(task, t, bandwidth)
         catch_up = _catch_up(ctx, t, ee_ref, options)
         if catch_up is None and hint is not None and hint[0] > _START_VELOCITY_JUMP:
             # A velocity jump at t = 0 needs an impulse: refuse before spending an IPOPT run.
@@ -135,7 +133,7 @@ class UDMPNLP(PlanningMethod):
             options.heading_center,
         )
         checked: HoldingLoad | bool = True if holding is None else holding
-        warm = None
+        settings, start = options, None
         if ctx.warm_start is not None:  # a re-plan: the plan it replaces
             warm = reallocated_start(
                 ctx.warm_start,
@@ -146,10 +144,10 @@ class UDMPNLP(PlanningMethod):
                 options.thrust_reserve,
                 ctx.environment.current_ned,
             )
-        elif options.initial_guess != "ik":
-            guesser = _GUESSES[options.initial_guess]
-            grid = ctx.on_grid(t, _on_grid(task, t, N))
-            warm = guesser.plan(grid, guesser.options(None))
+        else:  # a cold plan: the closed form's kinematics (planner.methods._nlp_start)
+            nodes = grid.nodes_per_period
+            start = cold_start(ctx, task, t, options, nodes)
+            warm, settings = start.warm, start.settings
         nlp = TrajectoryNLP.build(robot, N, _build_options(options.build, ctx.environment))
         ctx.deadline.check(f"before the NLP solve (build {nlp.build_time:.3g} s)")
         # the request's own limit, or what is left of its budget when that is shorter
@@ -167,7 +165,7 @@ class UDMPNLP(PlanningMethod):
                 robot.actuator_limits,
                 warm_start=warm,
                 max_wall_time=limit,
-                settings=options,
+                settings=settings,
                 rate_limits=rate_limits,
                 environment=ctx.environment.as_dict(),
                 ee_tolerance=None if catch_up is None else catch_up.tolerance,
@@ -192,18 +190,21 @@ class UDMPNLP(PlanningMethod):
                     f"{exc.message}. Hint: {hint[1]}", field=exc.field, result=exc.result
                 ) from exc
             raise
+        guess = options.initial_guess if start is None else start.guess
         ran = {
             **options.given(),
             "intervals": N,
-            "initial_guess": options.initial_guess,
+            "initial_guess": guess,
             **({"rate_limits": rate_limits.tolist()} if rate_limits is not None else {}),
         }
         stats = {
             **res.stats(),
             "intervals": N,
-            "initial_guess": options.initial_guess,
+            "initial_guess": guess,
+            **({"start": start.stats()} if start is not None else {}),
             "cache": getattr(nlp, "cache_hit", ""),
-            "grid": grid_resolution(task, t, bandwidth).as_dict(),
+            "compiled": bool(getattr(nlp, "compiled", True)),
+            "grid": grid.as_dict(),
         }
         heading = start_heading_band(
             ctx.dynamics, ctx.q0, ctx.w0, options.heading_center, options.heading_band
@@ -327,8 +328,3 @@ def _build_options(build: NLPOptions | None, environment: Environment) -> NLPOpt
         "box_slots": _slots(counts["box"]),
     }
     return build.replaced(**{k: v for k, v in changes.items() if k not in given})
-
-
-def _on_grid(task: Task, t: np.ndarray, N: int) -> Task:
-    """The same task with a suggested step giving exactly ``N`` intervals over ``t``."""
-    return replace(task, dt=float(t[-1] - t[0]) / N * (1 + 1e-12))

@@ -181,8 +181,13 @@ class NLPMethodOptions(NLPSettings):
         ``ceil(duration / task.dt)`` (:func:`planner.methods.udmp_nlp.default_intervals`;
         ``stats["grid"]`` says how the grid samples the task).
     initial_guess
-        ``"ik"`` (default: the NLP's own kinematic guess), ``"udmp-closed-form"`` or
-        ``"pseudoinverse"`` (that closed-form plan on the same grid, primal warm start).
+        ``"auto"`` (default: ``"udmp-closed-form"`` on a grid with at least 2 nodes per
+        period of the task's acceleration bandwidth, else ``"ik"``),
+        ``"udmp-closed-form"`` or ``"pseudoinverse"`` (that closed-form plan on the same
+        grid, its kinematics as a primal start: the thrust at the centre of its bounds, a
+        monotone barrier from ``mu_init`` 2e-3, where not set; the kinematic guess when
+        the closed form fails), or ``"ik"`` (the NLP's own kinematic guess, IPOPT's
+        adaptive barrier). Measured in :mod:`planner.methods._nlp_start`.
     rate_limits
         Thrust-rate limits: one number [N/s] for every actuator or a list of ``p``, each in
         ``[1e-3, 1e9]`` N/s.
@@ -205,7 +210,7 @@ class NLPMethodOptions(NLPSettings):
     where: ClassVar[str] = "options"
 
     intervals: Annotated[Int, Field(ge=4, le=2000)] | None = None
-    initial_guess: Literal["ik", "udmp-closed-form", "pseudoinverse"] = "ik"
+    initial_guess: Literal["auto", "ik", "udmp-closed-form", "pseudoinverse"] = "auto"
     rate_limits: (
         Annotated[
             Any,

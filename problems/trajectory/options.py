@@ -266,7 +266,18 @@ class NLPSettings(DeclaredRoot):
         IPOPT's initial barrier parameter and its bound push (``bound_push`` and
         ``bound_frac``) for every other start, in ``[1e-20, 1e3]`` (default None: IPOPT's
         0.1 and 0.01). A re-plan from a primal warm start sets ``1e-3`` for both with the
-        ``"monotone"`` barrier update (``planner.replan``, measured there).
+        ``"monotone"`` barrier update (``planner.replan``, measured there); a cold plan
+        from the closed form ``2e-3`` and ``1e-3`` (:mod:`planner.methods._nlp_start`).
+    guess_thrust
+        The actuator forces of a primal start (a trajectory or the kinematic guess; not a
+        primal-dual one): ``"given"`` (default: the guess's own, clipped to the bounds) or
+        ``"centre"`` (the centre of every actuator's bounds, ``(F_lo + F_hi) / 2`` after
+        the reserve and the faults: zero for symmetric limits). A guess whose kinematics
+        need more thrust than the limits (the closed forms on the ramped square need 2-6
+        times them) leaves its forces on their bounds, and the fraction-to-boundary rule
+        then cuts IPOPT's first 20 steps to 1e-3..1e-1 of their length; from the centre
+        the same start took 31 iterations instead of 45 (N = 200, T1 + T5; measured
+        in :mod:`planner.methods._nlp_start`).
     print_level
         IPOPT verbosity, 0 (silent) to 12.
     """
@@ -298,6 +309,7 @@ class NLPSettings(DeclaredRoot):
     warm_bound_push: Barrier = 1e-6
     mu_init: Barrier | None = None
     bound_push: Barrier | None = None
+    guess_thrust: Literal["given", "centre"] = "given"
     print_level: Annotated[Int, Field(ge=0, le=12, description="[0, 12]")] = 0
 
     @field_validator("weights", mode="before")

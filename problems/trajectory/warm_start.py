@@ -6,6 +6,10 @@
   ``Plan``, or a result of another NLP): resampled onto the grid (``"primal"``);
 * ``None``: the kinematic guess of :func:`~problems.trajectory.guess.ik_guess`
   (``"none"``).
+
+A primal start's forces are its own (clipped to the bounds) or, with
+``settings.guess_thrust = "centre"``, the centre of each actuator's bounds
+(:class:`~problems.trajectory.options.NLPSettings`).
 """
 
 from __future__ import annotations
@@ -79,6 +83,8 @@ def initial_point(
         guess = resample_guess(req.t, src["t"], src["q"], src["w"], src["w_dot"], src["F"])
         guess = _same_turn(guess, float(req.q0[5]))
         kind = "primal"
+    if st.guess_thrust == "centre":
+        guess = NodeGuess(guess.q, guess.w, guess.a, 0.5 * (bounds.F_lo + bounds.F_hi))
     z = _pack(core, guess, bounds.F_scale, req.ee_ref)
     return InitialPoint(np.clip(z, bounds.lbx, bounds.ubx), None, None, kind)
 
