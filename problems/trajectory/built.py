@@ -62,6 +62,7 @@ class BuiltNLP:
         The cache entry's metadata (build times, instruction counts, ...).
     collision
         The :class:`models.geometry.CollisionModel` of the clearance rows, or None.
+
     D_ref
         (n,) drag of each coordinate moving alone at 0.5 m/s or rad/s, home pose [N, N m].
     omega

@@ -5,8 +5,10 @@ that the faults leave authority in every direction
 (:func:`~problems.trajectory.diagnosis.check_authority`), turn the request into bounds
 and parameters (:mod:`~problems.trajectory.bounds`), pick the initial point
 (:mod:`~problems.trajectory.warm_start`), call IPOPT (:mod:`~problems.trajectory.ipopt`),
-read the result off its point (:mod:`~problems.trajectory.result`) and decide what it
-amounts to (:mod:`~problems.trajectory.outcome`).
+repair a path that dips below a clearance row between the nodes
+(:mod:`~problems.trajectory.between`), read the result off its point
+(:mod:`~problems.trajectory.result`) and decide what it amounts to
+(:mod:`~problems.trajectory.outcome`).
 """
 
 from __future__ import annotations
@@ -22,13 +24,14 @@ from models.dynamics import Dynamics
 from models.errors import InvalidRequestError, PlanningTimeout
 from models.robot import Robot
 from problems.allocation.holding import HoldingLoad
-from problems.trajectory.bounds import make_bounds
+from problems.trajectory.between import MAX_ROUNDS, between_lift
+from problems.trajectory.bounds import Bounds, make_bounds
 from problems.trajectory.build import build_nlp
 from problems.trajectory.built import BuiltNLP
 from problems.trajectory.cache import SolverCache, default_cache
 from problems.trajectory.diagnosis import check_request_authority
 from problems.trajectory.inputs import check_request
-from problems.trajectory.ipopt import ipopt_options, run_ipopt
+from problems.trajectory.ipopt import SUCCESS, IpoptRun, ipopt_options, run_ipopt
 from problems.trajectory.layout import NLPLayout
 from problems.trajectory.options import NLPOptions, NLPSettings
 from problems.trajectory.outcome import outcome
@@ -275,10 +278,39 @@ class TrajectoryNLP:
         options = self._ipopt_options(st, warm=warm, remaining=remaining)
         duals = (start.lam_x, start.lam_g) if warm else None
         run = run_ipopt(core, options, start.z, bounds, st, duals)
+        run, rounds = self._keep_clear_between_nodes(run, req, bounds, st, t_start)
         res = make_result(core, self.build_time, run, req, bounds, start.kind, t_start)
+        res = replace(res, between_rounds=rounds)
         if holding is not None:
             res = replace(res, holding=holding.stats())
         return outcome(res, st)
+
+    def _keep_clear_between_nodes(
+        self, run: IpoptRun, req: Any, bounds: Bounds, st: NLPSettings, t_start: float
+    ) -> tuple[IpoptRun, int]:
+        """Re-solve, warm, with the clearance rows raised where the path dips below them
+        between the nodes (:mod:`~problems.trajectory.between`); ``(run, rounds)``, the
+        run's counts and times summed over the rounds."""
+        core, rounds, raised = self._core, 0, None
+        while run.status in SUCCESS and rounds < MAX_ROUNDS:
+            lift = between_lift(core, req, bounds, run.z)  # the dip below the request's rows
+            remaining = st.max_wall_time - (time.perf_counter() - t_start)
+            if lift is None or remaining <= 0:
+                break
+            raised = lift if raised is None else raised + lift
+            lbg = np.array(bounds.lbg)
+            lbg[core.layout.node_rows("clear")] += raised
+            tight = replace(bounds, lbg=lbg)
+            options = self._ipopt_options(st, warm=True, remaining=remaining)
+            again = run_ipopt(core, options, run.z, tight, st, (run.lam_x, run.lam_g))
+            rounds += 1
+            run = replace(
+                again,
+                iterations=run.iterations + again.iterations,
+                ipopt_time=run.ipopt_time + again.ipopt_time,
+                eval_time=run.eval_time + again.eval_time,
+            )
+        return run, rounds
 
     def _ipopt_options(self, st: NLPSettings, warm: bool, remaining: float) -> dict:
         return ipopt_options(st, warm=warm, remaining=remaining)

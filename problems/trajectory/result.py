@@ -51,6 +51,9 @@ class NLPResult:
     z, lam_x, lam_g : primal and dual vectors (for a warm start of the same NLP).
     warm_start : ``"primal-dual"``, ``"primal"`` or ``"none"`` (kinematic guess).
     diagnosis : worst violations at the returned point (empty when feasible).
+    between_rounds : warm re-solves that raised clearance rows where the path dipped below
+        them between the nodes (:mod:`problems.trajectory.between`; ``iterations`` and
+        the times include them).
     holding : in a current, the station-keeping load
         (:meth:`problems.allocation.holding.HoldingLoad.stats`: the current, its speed and
         bearing, ``hold_share``), else None.
@@ -86,6 +89,7 @@ class NLPResult:
     clearance: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
     clearance_names: tuple[str, ...] = ()
     holding: dict | None = None
+    between_rounds: int = 0
 
     def __post_init__(self) -> None:
         for name in (
@@ -128,6 +132,7 @@ class NLPResult:
             "warm_start": self.warm_start,
             "max_ee_error": float(np.max(np.linalg.norm(self.ee_error, axis=1))),
             "min_clearance": float(np.min(self.clearance)) if self.clearance.size else None,
+            "between_rounds": self.between_rounds,
             **({"current": dict(self.holding)} if self.holding is not None else {}),
         }
 
