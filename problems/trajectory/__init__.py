@@ -38,7 +38,10 @@ Solving (numbers in, result out; :mod:`~problems.trajectory.nlp` runs the steps)
 * :mod:`~problems.trajectory.bounds` -- the request as variable bounds, row bounds and
   parameters.
 * :mod:`~problems.trajectory.warm_start` and :mod:`~problems.trajectory.guess` -- the
-  initial point: a previous result, a resampled trajectory, or a kinematic guess.
+  initial point: a previous result, a resampled trajectory (its thrust or the centre of
+  the bounds), one with a previous result's multipliers shifted onto the grid, or a
+  kinematic guess.
+* :mod:`~problems.trajectory.between` -- the clearance rows kept between the nodes.
 * :mod:`~problems.trajectory.ipopt` -- IPOPT's options and the call.
 * :mod:`~problems.trajectory.result` -- :class:`NLPResult`, read off IPOPT's point;
   :mod:`~problems.trajectory.outcome` -- whether it is returned or raised, and
@@ -64,12 +67,14 @@ from problems.trajectory.ipopt import ipopt_options
 from problems.trajectory.nlp import TrajectoryNLP
 from problems.trajectory.options import NLPOptions, NLPSettings, NLPWeights
 from problems.trajectory.result import NLPResult
+from problems.trajectory.warm_start import ShiftedStart
 
 __all__ = [
     "NLPOptions",
     "NLPResult",
     "NLPSettings",
     "NLPWeights",
+    "ShiftedStart",
     "SolverCache",
     "TrajectoryNLP",
     "default_cache",

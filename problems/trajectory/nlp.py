@@ -184,8 +184,10 @@ class TrajectoryNLP:
             default ``robot.actuator_limits``.
         warm_start
             ``None`` (kinematic guess), an :class:`NLPResult` of this NLP (primal-dual
-            warm start), or any trajectory with ``t, q, w, w_dot, F`` (attributes or
-            keys, e.g. a closed-form ``Plan``; primal only, resampled onto ``t``).
+            warm start), any trajectory with ``t, q, w, w_dot, F`` (attributes or
+            keys, e.g. a closed-form ``Plan``; primal only, resampled onto ``t``), or a
+            :class:`~problems.trajectory.warm_start.ShiftedStart` (a trajectory and the
+            multipliers of a result of another grid, moved onto this one).
         max_wall_time
             Time budget [s] for this call (IPOPT gets what is left after the set-up);
             exceeding it raises :class:`~models.errors.PlanningTimeout`.
@@ -274,7 +276,7 @@ class TrajectoryNLP:
                 f"max_wall_time: {st.max_wall_time:.3g} s spent before the solver started",
                 field="max_wall_time",
             )
-        warm = start.kind == "primal-dual"
+        warm = start.kind in ("primal-dual", "shifted-primal-dual")
         options = self._ipopt_options(st, warm=warm, remaining=remaining)
         duals = (start.lam_x, start.lam_g) if warm else None
         run = run_ipopt(core, options, start.z, bounds, st, duals)

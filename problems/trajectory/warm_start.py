@@ -5,7 +5,10 @@
 * any trajectory with ``t, q, w, w_dot, F`` (attributes or keys, e.g. a closed-form
   ``Plan``, or a result of another NLP): resampled onto the grid (``"primal"``);
 * ``None``: the kinematic guess of :func:`~problems.trajectory.guess.ik_guess`
-  (``"none"``).
+  (``"none"``);
+* a :class:`ShiftedStart`: a trajectory as the primal start and the multipliers of a
+  result of another grid (a re-plan's previous solution) moved onto this one in time
+  (``"shifted-primal-dual"``, :func:`shift_duals`).
 
 A primal start's forces are its own (clipped to the bounds) or, with
 ``settings.guess_thrust = "centre"``, the centre of each actuator's bounds
@@ -15,6 +18,7 @@ A primal start's forces are its own (clipped to the bounds) or, with
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -23,13 +27,14 @@ from models.errors import InvalidRequestError
 from problems.trajectory.bounds import Bounds
 from problems.trajectory.guess import NodeGuess, ik_guess, resample_guess
 from problems.trajectory.inputs import Request
+from problems.trajectory.layout import NLPLayout
 from problems.trajectory.options import NLPSettings
 from problems.trajectory.result import NLPResult
 
 if TYPE_CHECKING:
     from problems.trajectory.built import BuiltNLP
 
-__all__ = ["InitialPoint", "initial_point"]
+__all__ = ["InitialPoint", "ShiftedStart", "initial_point", "shift_duals"]
 
 _TRAJECTORY = ("t", "q", "w", "w_dot", "F")
 
@@ -42,6 +47,60 @@ class InitialPoint(NamedTuple):
     lam_x: np.ndarray | None
     lam_g: np.ndarray | None
     kind: str
+
+
+@dataclass(frozen=True)
+class ShiftedStart:
+    """A primal start with shifted multipliers.
+
+    Attributes
+    ----------
+    trajectory
+        ``t, q, w, w_dot, F`` (a mapping or an object) resampled as the primal start.
+    previous
+        An :class:`~problems.trajectory.result.NLPResult` whose multipliers are moved onto
+        the new grid (:func:`shift_duals`).
+    layout
+        The :class:`~problems.trajectory.layout.NLPLayout` of ``previous``.
+    """
+
+    trajectory: Any
+    previous: NLPResult
+    layout: NLPLayout
+
+
+def shift_duals(
+    old: NLPLayout, previous: NLPResult, new: NLPLayout, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(lam_x, lam_g)`` of ``previous`` (grid ``previous.t``, layout ``old``) on the grid
+    ``t`` (layout ``new``): every node row and node variable's multiplier linearly
+    interpolated in time at the new nodes and scaled by the ratio of the steps (they are
+    quadrature-weighted: ``∝ h``), every interval row's at the new intervals' midpoints
+    (the defect multipliers, the costates, unscaled). The same stage layout is assumed
+    (robot and build options); outside the old grid the end values are held."""
+    t_old = np.asarray(previous.t, dtype=float)
+    t = np.asarray(t, dtype=float)
+    ratio = float(t[1] - t[0]) / float(t_old[1] - t_old[0])
+    mid_old, mid = 0.5 * (t_old[:-1] + t_old[1:]), 0.5 * (t[:-1] + t[1:])
+
+    def moved(values: np.ndarray, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+        return np.stack([np.interp(dst, src, values[:, j]) for j in range(values.shape[1])], 1)
+
+    lam_x, lam_g = np.zeros(new.n_z), np.zeros(new.n_g)
+    for name in ("q", "w", "a", "f"):
+        vals = previous.lam_x[old.node_index(name)]
+        lam_x[new.node_index(name)] = ratio * moved(vals, t_old, t)
+    for name in ("id", "ee", "clear"):
+        if name == "clear" and not new.n_clear:
+            continue
+        vals = previous.lam_g[old.node_rows(name)]
+        lam_g[new.node_rows(name)] = ratio * moved(vals, t_old, t)
+    for name in ("defect_q", "defect_w") + (("rate",) if new.rate_rows else ()):
+        vals = previous.lam_g[old.interval_rows(name)]
+        lam_g[new.interval_rows(name)] = (1.0 if name != "rate" else ratio) * moved(
+            vals, mid_old, mid
+        )
+    return lam_x, lam_g
 
 
 def initial_point(
@@ -59,6 +118,10 @@ def initial_point(
     if same_nlp and warm.z.shape == (lay.n_z,):
         z = np.clip(np.array(warm.z), bounds.lbx, bounds.ubx)
         return InitialPoint(z, np.array(warm.lam_x), np.array(warm.lam_g), "primal-dual")
+    if isinstance(warm, ShiftedStart):
+        primal = initial_point(core, warm.trajectory, req, bounds, st)
+        lam_x, lam_g = shift_duals(warm.layout, warm.previous, lay, req.t)
+        return InitialPoint(primal.z, lam_x, lam_g, "shifted-primal-dual")
     if warm is None:
         guess = ik_guess(
             core.dyn,
