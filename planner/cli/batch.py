@@ -66,8 +66,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     fp.add_argument(
         "--starts",
         default=None,
-        help="comma-separated NLP initial guesses, each fault set solved from each, the "
-        "better kept (fault-pairs; default for udmp-nlp: ik,udmp-closed-form)",
+        help="comma-separated NLP starts (initial guesses, or 'nearest': the nearest solved "
+        "plan), each fault set solved from each, the better kept (fault-pairs; default for "
+        "udmp-nlp: udmp-closed-form,nearest)",
     )
 
 
@@ -93,30 +94,32 @@ def run(args: argparse.Namespace) -> int:
     0 when every job succeeded, 1 when some failed, 2 for a bad manifest or arguments.
     """
     try:
+        run = {
+            "workers": args.workers,
+            "dask": args.dask,
+            "resume": args.resume,
+            "max_jobs": args.max_jobs,
+            "progress": not args.no_progress,
+        }
         if args.manifest == "fault-pairs":
             task: Any = args.task
             if task.lstrip().startswith("{"):
                 task = json.loads(task)
             starts = tuple(x.strip() for x in args.starts.split(",")) if args.starts else None
-            jobs = fault_pairs.fault_pairs_jobs(
-                robot=args.robot,
-                task=task,
-                method=args.method,
-                fault_time=args.fault_time,
-                starts=starts,
-            )
+            sweep = {
+                "robot": args.robot,
+                "task": task,
+                "method": args.method,
+                "fault_time": args.fault_time,
+                "starts": starts,
+            }
+            jobs = fault_pairs.fault_pairs_jobs(**sweep)
+            executor = _executor(args.executor, jobs)
+            # in stages: each fault set also starts from the nearest solved plan
+            result = fault_pairs.run_fault_pairs(args.out, **sweep, executor=executor, **run)
         else:
             jobs = load_manifest(args.manifest)
-        result = run_jobs(
-            jobs,
-            args.out,
-            workers=args.workers,
-            executor=_executor(args.executor, jobs),
-            dask=args.dask,
-            resume=args.resume,
-            max_jobs=args.max_jobs,
-            progress=not args.no_progress,
-        )
+            result = run_jobs(jobs, args.out, executor=_executor(args.executor, jobs), **run)
         if args.manifest == "fault-pairs":
             table = fault_pairs.fault_pairs_table(args.out, robot=args.robot)
             csv_path, png_path = fault_pairs.write_fault_pairs_report(table, args.out)

@@ -538,7 +538,8 @@ def test_fault_pairs_keep_the_better_start_and_flag_local_minima(tmp_path: Path)
     T1 alone ends above T1+T2 in objective from both starts: a worse local optimum (a
     pair's feasible set is inside its single's), flagged; T3 alone costs more effort than
     T3+T4 at a lower objective: flagged as effort, not optimum."""
-    jobs = fault_pairs.fault_pairs_jobs(task=SHORT_SQUARE, method="udmp-nlp")
+    starts = ("ik", "udmp-closed-form")
+    jobs = fault_pairs.fault_pairs_jobs(task=SHORT_SQUARE, method="udmp-nlp", starts=starts)
     assert len(jobs) == 2 * 37 and {j.id for j in jobs} >= {
         "fp-T1-T2.ik",
         "fp-none.udmp-closed-form",
