@@ -14,8 +14,8 @@ states per instant.
   (median over the cold full plan's median); ``first_s`` is the first re-plan of the
   process (it assembles the horizon's build and its IPOPT instance), not in the
   statistics;
-* ``cold_replan``: the same re-plans without the plan (a ``TaskAnchor``: the kinematic
-  guess, the task at the same place): what the warm start buys;
+* ``cold_replan``: the same re-plans without the plan (a ``TaskAnchor``: the cold start
+  of ``udmp-nlp``, the task at the same place): what the warm start buys;
 * ``checks``: over the warm re-plans, the worst of: status, failed thrusters' largest
   ``|F|`` [N], peak ``|F| / limit`` (the reserve keeps it at 0.9), smallest clearance
   [m], end-effector error after the catch-up window [m], start state error;
@@ -253,9 +253,9 @@ def main(argv: list[str] | None = None) -> int:
     out.update(_in_process(robot, dyn, plan, states, cold_full))
     if not args.no_service:
         out["service"] = _service(states)
-    out["goals"] = {
-        "warm_median_below_0.25_s": out["warm"]["seconds"]["median"] < 0.25,
-        "warm_p95_below_0.5_s": out["warm"]["seconds"]["p95"] < 0.5,
+    out["goals"] = {  # issue 31: median <= 0.25 s and p95 <= 0.4 s
+        "warm_median_at_most_0.25_s": out["warm"]["seconds"]["median"] <= 0.25,
+        "warm_p95_at_most_0.4_s": out["warm"]["seconds"]["p95"] <= 0.4,
         "warm_at_most_a_third_of_cold_full_plan": out["warm"]["ratio_to_cold_full_plan"] <= 1 / 3,
     }
     if "service" in out:

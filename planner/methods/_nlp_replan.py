@@ -44,8 +44,17 @@ defaults. A **dual** warm start did not help: the previous solution's multiplier
 moved onto the new grid, gave 34-76 iterations, because the faults change the active
 set (the failed thrusters' bounds, the others' reserve bounds, the ball rows). Even the
 exact tail of the previous solution, unperturbed and without new faults, needs 7
-iterations primal-dual, and more as soon as the catch-up band differs. So a re-plan
-warm-starts the primal only.
+iterations primal-dual, and more as soon as the catch-up band differs. Measured again at
+issue 31 with the multipliers shifted in time onto the re-plan's grid
+(:class:`problems.trajectory.ShiftedStart`: node quantities scaled by the step ratio,
+defect rows at the interval midpoints), same states at 6 s: 21-35 iterations (warm
+``mu_init`` 1e-3 to 1e-5, bound pushes 1e-6 to 1e-3) against 17-21 for the primal start,
+at objectives within 0.1 %. Neither IPOPT's acceptable termination at a feasible point
+(``acceptable_constr_viol_tol`` 1e-6, ``acceptable_tol`` 1e-3) nor a looser ``tol``
+(1e-3), nor the thrust at the centre of its bounds (which helps cold plans) took fewer
+iterations; a coarser length class (70 intervals at 6 s) took 16-27 at a 16 % higher
+objective. So a re-plan warm-starts the primal only (``benchmarks/nlp.py --sections
+replan`` measures every route).
 
 Solver settings of a re-plan (where the request's options do not set them):
 ``tol = 1e-4`` (IPOPT's scaled optimality; the constraint tolerance stays 1e-6, so the

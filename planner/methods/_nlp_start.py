@@ -19,34 +19,47 @@ The kinematic guess (``"ik"``, the default before) is a crude inverse kinematics
 IPOPT's adaptive barrier needs 104 iterations to improve into the optimum on the ramped
 square at ``N = 200``.
 
-Measured (paper-uvms, IPOPT iterations and objective; same process, one start after the
-other; ``benchmarks/nlp.py --starts`` prints the table with times)::
+Measured (paper-uvms; IPOPT iterations and objective of the old default, the kinematic
+guess with IPOPT's adaptive barrier, and of the new one; plan wall time new / old, same
+process, one after the other, load average 6.5-8 on 2 cores; ``benchmarks/nlp.py
+--sections starts`` prints this table)::
 
-    problem                          ik (old default)   closed form     closed form,
-                                     adaptive barrier   (thrust given)  thrust centred
-    ramped square N=200              104  16.347        46  16.347      31  16.347
-    ramped square N=200, T1+T5 @6 s   64  17.407        45  16.977      31  16.977
-    main job (N=185, T1+T5 @6 s)      74  17.561        47  17.127      34  17.127
-    ramped square N=100               63  25.275        53  25.181      37  25.275
-    ramped square N=100, T1+T5        47  27.485        55  27.485      41  27.485
-    square (catch-up), T1+T5          50  25.363        59  25.348      31  25.363
-    circle, T5 @7 s, T1 @12 s         66   1.714        44   1.943      42   1.943
-    line                              85  29.997       116  29.930     115  29.930
-    3 random start postures, N=200,   63  16.676        44  16.363      31  16.363
-      T1+T5 (default_rng(0))          73  16.644        75  16.644      60  16.644
-                                      72  18.803       126  17.507     108  17.507
+    problem                             old: it  objective  new: it  objective  time
+    ramped square N=200                    104     16.347      31     16.347   0.20
+    ramped square N=200, T1+T5              64     17.407      31     16.977   0.40
+    main job (N=185, T1+T5)                 74     17.561      34     17.127   0.40
+    ramped square N=100                     63     25.275      37     25.275   0.41
+    ramped square N=100, T1+T5              47     27.485      41     27.485   0.77
+    square (catch-up), T1+T5                50     25.363      31     25.363   0.59
+    circle, T5 @7 s, T1 @12 s               66      1.714      42      1.943   0.58
+    line                                    85     29.997     115     29.930   1.10
+    ODIN task, T6 @260 s, T2 @300 s         37      0.247      37      0.247   1.03
+    random start 0, N=200, T1+T5            63     16.676      31     16.363   0.30
+    random start 1, N=200, T1+T5            73     16.644      60     16.644   0.59
+    random start 2, N=200, T1+T5            72     18.803     108     17.507   1.25
 
-(The ODIN task's closed form diverges: that plan falls back to the kinematic guess, see
-below.) The closed-form start never ended at a worse optimum than the kinematic guess on
-the ramped square, and at a better one in 4 of 7; it ends worse on the circle (1.943
-against 1.714: another local optimum; ``initial_guess = "ik"`` finds the better one) and
-the line takes 115 iterations (it is at 30.005 after 19 and then descends slowly to
-29.930, below the old default's 29.997). The barrier start is a choice the measurements
-settle only near the issue's range: ``mu_init`` 1e-3 / 2e-3 / 5e-3 / 1e-2 took 31 / 31 /
-91 / 136 iterations on the first problem and 50 / 31 / 58 / 52 on the second (1e-3 and 5e-3
-in the 17.407 optimum), 584 / 561 / 628 / 609 over the eleven problems; ``bound_push``
-1e-2 took 121 and 50. They are settings (``mu_init``, ``bound_push``, ``mu_strategy``,
-``guess_thrust``): a request that sets them gets its own.
+(random starts: ``default_rng(0)``, position +-0.3 m, roll and pitch +-3 deg, yaw
++-20 deg, joints +-0.3 rad.) 798 iterations in all against 598; a better optimum in 5
+problems, a worse one in 1: the circle (1.943 against 1.714, another local optimum;
+``initial_guess = "ik"`` finds the better one). The line takes more iterations (it is at
+30.005 after 19 and then descends slowly to 29.930, below the old default's 29.997), the
+ODIN task's closed form diverges (the plan falls back, below). Per iteration the new start
+is also cheaper (fewer Hessian regularisations: 102-123 against 126-171 ms at N = 200 in
+that loaded run). Thrust centred rather than the closed form's own (clipped) took 31 / 31
+/ 34 iterations on the first three problems against 46 / 45 / 47.
+
+On grids too coarse for the task (below two nodes per period) the closed form's
+kinematics alias: at N = 50 on the ramped square (1.35 nodes per period) it took 181
+iterations to 140.5 against the kinematic guess's 110 to 94.2 (T1+T5: 220 to 172.2 against
+156 to 100.3), hence ``"auto"``.
+
+The barrier start is a choice the measurements settle only near the issue's range (its
+basins change chaotically with it): ``mu_init`` 1e-3 / 2e-3 / 5e-3 / 1e-2 took 31 / 31 /
+91 / 139 iterations on the first problem and 50 / 31 / 58 / 49 on the second (all but
+2e-3 in the 17.407 optimum), 584 / 561 / 628 / 738 over the eleven problems with a closed
+form; ``bound_push`` 1e-2 took 121 and 50 (744 in all). They are settings
+(``mu_init``, ``bound_push``, ``mu_strategy``, ``guess_thrust``): a request that sets them
+gets its own.
 
 Fallback
 --------
