@@ -83,8 +83,8 @@ def compute(
     plans = {}
     for method in methods:
         kwargs = {} if env is None else {"environment": env}
-        if method == "udmp-nlp":  # the grid the file was frozen on (the former default)
-            kwargs["options"] = {"intervals": NLP_INTERVALS}
+        if method == "udmp-nlp":  # the grid and start the file was frozen with (former defaults)
+            kwargs["options"] = {"intervals": NLP_INTERVALS, "initial_guess": "ik"}
         p = planner.plan(robot, TASK, method=method, faults=FAULTS, dynamics=dyn, **kwargs)
         plans[method] = p
         idx = _rows(len(p.t))

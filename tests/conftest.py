@@ -16,6 +16,11 @@ os.environ.setdefault(
     os.path.join(os.environ.get("PYTEST_TMPDIR", "/tmp"), f"uvms-planner-test-cache-{os.getuid()}"),
 )
 
+# A build that misses the cache compiles before it returns in the suite, as it did before
+# background compiles (tests/problems/test_background_compile.py asks for those itself):
+# an interpreted first plan of a huge grid would run past the service tests' budgets.
+os.environ.setdefault("UVMS_PLANNER_COMPILE", "wait")
+
 # With the suite on several workers (pytest-xdist), a worker compiling an NLP build runs
 # one compiler process, not one per CPU: the service tests that time replies against their
 # budget share the machine with it.

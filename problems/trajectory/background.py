@@ -123,17 +123,16 @@ def start_background_compile(
 def _watch(cache: SolverCache, key: str, proc: subprocess.Popen, job: Path, stage: Any) -> None:
     """Wait for the job, then swap the compiled Functions in (or report the failure)."""
     code = proc.wait()
+    tail = ""
+    with contextlib.suppress(OSError):
+        tail = " | ".join((job / _LOG).read_text(errors="replace").splitlines()[-3:])
+    shutil.rmtree(job, ignore_errors=True)  # before the stage says it is done
     try:
         found = cache.entry(key)
         if found is not None and found[1].get("compiled"):
             folder, meta = found
             stage.swap(load_functions(folder, meta["files"]), meta)
             return
-        tail = ""
-        with contextlib.suppress(OSError):
-            tail = " | ".join((job / _LOG).read_text(errors="replace").splitlines()[-3:])
         stage.failed(f"compiling solver-cache entry {key[:16]} failed (exit {code}): {tail}")
     except Exception as exc:  # a watcher must not die silently
         stage.failed(f"loading compiled solver-cache entry {key[:16]} failed: {exc}")
-    finally:
-        shutil.rmtree(job, ignore_errors=True)

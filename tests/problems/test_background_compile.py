@@ -154,3 +154,29 @@ def test_a_compile_killed_midway_is_taken_up_by_the_next_process(tmp_path: Path)
     other = SolverCache(tmp_path / "c", compile_mode="background")  # the next process
     taken = load_stage_functions(other, "k3", _make(), compile=True, compiler=cc)
     assert other.wait_compiles(WAIT) and taken.compiled and _runs(count) == 1
+
+
+def test_an_nlp_build_that_misses_solves_interpreted_then_compiled_alike(paper_robot, tmp_path):
+    """The real stage functions (a full compile, tens of seconds): the interpreted first
+    solve and the compiled one after the swap take the same iterations to the same point."""
+    import numpy as np
+
+    from planner.tasks import load_task
+    from problems.trajectory import TrajectoryNLP, interval_masks
+
+    cache = SolverCache(tmp_path / "c", compile_mode="background")
+    N = 40
+    nlp = TrajectoryNLP.build(paper_robot, N, cache=cache)
+    assert nlp.cache_hit == "miss" and not nlp.compiled and cache.pending_compiles()
+    task = load_task("square", ramp=True)
+    t = np.linspace(0.0, task.duration, N + 1)
+    q0 = np.array(paper_robot.home_q)
+    ee_ref = nlp.dynamics.ee_position(q0) + task.position(t)
+    masks = interval_masks(paper_robot, [(0, 6.0), (4, 6.0)], t)
+    first = nlp.solve(t, ee_ref, q0, masks=masks)
+    assert cache.wait_compiles(900) and nlp.compiled  # swapped into the same object
+    again = nlp.solve(t, ee_ref, q0, masks=masks)
+    assert again.iterations == first.iterations
+    np.testing.assert_allclose(again.z, first.z, rtol=0, atol=1e-9)
+    other = TrajectoryNLP.build(paper_robot, N + 10, cache=SolverCache(tmp_path / "c"))
+    assert other.cache_hit == "disk" and other.compiled

@@ -465,11 +465,13 @@ def test_without_a_compiler_it_warns_once_and_runs_interpreted(
     assert res.objective == pytest.approx(ref.objective, rel=1e-6)
 
 
+@pytest.mark.timing
 def test_second_build_in_process_is_a_memory_hit(paper_robot, nlp, nlp_cache):
     again = TrajectoryNLP.build(paper_robot, N, cache=nlp_cache)
     assert again.cache_hit == "memory" and again.build_time < 0.05
 
 
+@pytest.mark.timing
 def test_fresh_cache_object_loads_compiled_code_from_disk_fast(paper_robot, nlp, nlp_cache):
     fresh = SolverCache(nlp_cache.directory)  # same folder, empty memory
     other_n = TrajectoryNLP.build(paper_robot, N + 10, cache=fresh)  # other N: no recompile
@@ -478,6 +480,7 @@ def test_fresh_cache_object_loads_compiled_code_from_disk_fast(paper_robot, nlp,
     assert other_n.compiled == nlp.compiled
 
 
+@pytest.mark.timing
 def test_second_process_does_not_pay_the_build(paper_robot, nlp, nlp_cache):
     code = (
         "import json, time, models\n"
