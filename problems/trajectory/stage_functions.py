@@ -190,7 +190,7 @@ def _load(
     if compile and cache.compile_mode == "background":
         from problems.trajectory.background import start_background_compile
 
-        meta.update(compiled=True, files={}, pending=True)
+        meta.update(compiled=False, files={}, pending=True)  # the job publishes compiled
         stage = StageFunctions(key, {f.name(): f for f in funcs}, False, meta, "miss")
         start_background_compile(cache, key, funcs, compiler, flags, meta, stage)
         return stage

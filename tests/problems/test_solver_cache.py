@@ -114,3 +114,22 @@ def test_concurrent_processes_publish_and_evict_safely(tmp_path: Path) -> None:
     # the cap, plus at most the entry each process published last (always kept)
     assert _disk_bytes(tmp_path) <= 200 * KB + 4 * 41 * KB
     assert len(folders) < 4 * 12
+
+
+def test_compile_mode_setting(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from problems.trajectory.cache import COMPILE_MODE_ENV
+
+    monkeypatch.delenv(COMPILE_MODE_ENV, raising=False)
+    expected = "background" if os.name == "posix" else "wait"
+    assert SolverCache(tmp_path).compile_mode == expected
+    assert SolverCache(persistent=False).compile_mode == "wait"  # nothing outlives it
+    monkeypatch.setenv(COMPILE_MODE_ENV, "wait")
+    assert SolverCache(tmp_path).compile_mode == "wait"
+    assert SolverCache(tmp_path, compile_mode=expected).compile_mode == expected
+    monkeypatch.setenv(COMPILE_MODE_ENV, "later")
+    with pytest.raises(InvalidRequestError) as info:
+        SolverCache(tmp_path)
+    assert info.value.field == COMPILE_MODE_ENV and "background" in str(info.value)
+    with pytest.raises(InvalidRequestError) as info:
+        SolverCache(tmp_path, compile_mode="soon")
+    assert info.value.field == "compile_mode"
