@@ -26,6 +26,8 @@ from models.errors import (
 )
 from problems.trajectory import NLPResult, NLPSettings, SolverCache, TrajectoryNLP, interval_masks
 
+pytestmark = pytest.mark.slow  # builds and solves NLPs
+
 N = 40
 FAULTS = [(0, 6.0), (4, 6.0)]
 TOL = {
