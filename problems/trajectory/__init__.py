@@ -20,10 +20,16 @@ Building (once per robot, ``N`` and build options):
   ``P`` (stage-wise ordering).
 * :mod:`~problems.trajectory.assembly` -- the mapped stage functions and the
   hand-assembled exact gradient, Jacobian and Hessian given to IPOPT.
-* :mod:`~problems.trajectory.compile`, :mod:`~problems.trajectory.cache` and
-  :mod:`~problems.trajectory.build` -- compiled stage code, cached on disk under a
-  content hash (a second process loads it in well under a second);
-  :mod:`~problems.trajectory.built` -- what a build keeps in memory.
+* :mod:`~problems.trajectory.compile`, :mod:`~problems.trajectory.cache` (with its size
+  cap, :mod:`~problems.trajectory.eviction`) and :mod:`~problems.trajectory.build` --
+  compiled stage code, cached on disk under a content hash (a second process loads it
+  in well under a second); :mod:`~problems.trajectory.built` -- what a build keeps in
+  memory.
+* :mod:`~problems.trajectory.stage_functions`, :mod:`~problems.trajectory.background`
+  and :mod:`~problems.trajectory.compile_job` -- a build that misses the disk is served
+  by the interpreted stage functions at once while a separate process compiles them
+  (one compile per key across processes, none lost), then swapped: no request waits
+  for the compiler.
 
 Solving (numbers in, result out; :mod:`~problems.trajectory.nlp` runs the steps):
 
@@ -32,7 +38,10 @@ Solving (numbers in, result out; :mod:`~problems.trajectory.nlp` runs the steps)
 * :mod:`~problems.trajectory.bounds` -- the request as variable bounds, row bounds and
   parameters.
 * :mod:`~problems.trajectory.warm_start` and :mod:`~problems.trajectory.guess` -- the
-  initial point: a previous result, a resampled trajectory, or a kinematic guess.
+  initial point: a previous result, a resampled trajectory (its thrust or the centre of
+  the bounds), one with a previous result's multipliers shifted onto the grid, or a
+  kinematic guess.
+* :mod:`~problems.trajectory.between` -- the clearance rows kept between the nodes.
 * :mod:`~problems.trajectory.ipopt` -- IPOPT's options and the call.
 * :mod:`~problems.trajectory.result` -- :class:`NLPResult`, read off IPOPT's point;
   :mod:`~problems.trajectory.outcome` -- whether it is returned or raised, and
@@ -58,12 +67,14 @@ from problems.trajectory.ipopt import ipopt_options
 from problems.trajectory.nlp import TrajectoryNLP
 from problems.trajectory.options import NLPOptions, NLPSettings, NLPWeights
 from problems.trajectory.result import NLPResult
+from problems.trajectory.warm_start import ShiftedStart
 
 __all__ = [
     "NLPOptions",
     "NLPResult",
     "NLPSettings",
     "NLPWeights",
+    "ShiftedStart",
     "SolverCache",
     "TrajectoryNLP",
     "default_cache",
