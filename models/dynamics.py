@@ -8,22 +8,10 @@ The quasi-Lagrange form of the paper's eqs. (1)-(4):
 with ``q = [eta_1, Theta, q_m]`` (NED position, ZYX Euler angles, joint angles) and
 ``w = [nu_1, nu_2, dq_m]`` (body-frame linear/angular velocity, joint rates).
 
-It is computed by a recursive Newton-Euler pass over the floating base (O(n)) in the
-``[linear; angular]`` spatial ordering. Each body ``i`` (vehicle, links) carries a 6x6
-inertia ``I_i = I_RB,i + I_A,i`` about its frame origin (rigid body plus added mass), and
-feels
-
-.. math::
-    f_i = I_i a_i + v_i \\times^* I_i v_i - f^{rest}_i - f^{drag}_i
-
-(Kirchhoff's equations: for a symmetric ``I_A`` the cross term gives the added-mass
-Coriolis forces including the Munk moment). Restoring forces are gravity ``m_i g`` at the
-centre of gravity and buoyancy ``-rho V_i g`` at the centre of buoyancy, along NED +z.
-Drag: the vehicle has ``-(D_l nu + D_q |nu| nu)``; each link is a cylinder along its x
-axis whose normal-velocity quadratic drag ``-1/2 rho C_n 2R |v_n| v_n`` is integrated along
-the length with Gauss-Legendre quadrature, plus an axial term on the end area. Because
-``|.|`` is not differentiable at 0, it is smoothed to ``sqrt(x^2 + eps^2)`` with
-``eps = drag_smoothing`` (1e-3 m/s by default), which keeps the drag dissipative.
+It is computed by the recursive Newton-Euler pass of :mod:`models.newton_euler` over the
+floating base (O(n)), on the frames of :mod:`models.kinematics`; every Function below is
+that one pass with some terms switched off (``M`` its Jacobian in ``w_dot`` without
+velocity, drag and restoring terms).
 
 Ocean currents (:mod:`models.currents`): the ``*_in_current`` Functions take the current
 ``v_c`` (NED, m/s) as their last input. The hydrodynamic terms (added-mass inertia and
@@ -42,26 +30,16 @@ methods call them and accept one state ``(6+n,)`` or a batch ``(N, 6+n)``.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from models.currents import added_mass_current_terms, water_velocity
-from models.drag import link_drag, vehicle_drag
 from models.errors import InvalidRequestError
 from models.function_table import FunctionTable
-from models.robot import Robot, link_added_mass
-from models.spatial import (
-    axis_rotation,
-    cross_force,
-    cross_motion,
-    euler_rates_matrix,
-    force_to_parent,
-    motion_to_child,
-    rpy_matrix,
-    spatial_inertia,
-)
+from models.kinematics import KinematicChain
+from models.newton_euler import NewtonEuler
+from models.robot import Robot
+from models.spatial import euler_rates_matrix, rpy_matrix, spatial_inertia
 
 __all__ = [
     "CURRENT_FUNCTIONS",
@@ -69,16 +47,6 @@ __all__ = [
     "euler_rates_matrix",
     "spatial_inertia",
 ]
-
-
-@dataclass(frozen=True)
-class _Body:
-    inertia: np.ndarray  # (6, 6) about the frame origin, rigid + added
-    added: np.ndarray | None  # (6, 6) the added part (None without added mass)
-    mass: float
-    volume: float
-    r_cg: np.ndarray
-    r_cb: np.ndarray
 
 
 #: The Functions that take the current ``v_c`` [m/s, NED] as their last input (built on
@@ -130,107 +98,14 @@ class Dynamics:
         self.drag_smoothing = float(drag_smoothing)
         self.n_dof = robot.n_dof
         self.n_actuators = robot.n_actuators
-        self._bodies = self._make_bodies()
+        self.chain = KinematicChain(robot)
+        self._newton_euler = NewtonEuler(
+            robot, self.chain, self.with_added_mass, self.drag_smoothing
+        )
         self.functions: FunctionTable = FunctionTable(
             self._build(), CURRENT_FUNCTIONS, self._current_functions
         )
         self.build_time = time.perf_counter() - t0
-
-    # ------------------------------------------------------------------ construction
-    def _make_bodies(self) -> list[_Body]:
-        r, rho = self.robot, self.robot.water_density
-        v = r.vehicle
-        I0 = spatial_inertia(v.mass, v.r_cg, v.inertia_cg)
-        A0 = np.asarray(v.added_mass, dtype=float) if self.with_added_mass else None
-        if A0 is not None:
-            I0 = I0 + A0
-        bodies = [_Body(I0, A0, v.mass, v.volume, np.asarray(v.r_cg), np.asarray(v.r_cb))]
-        for j in r.joints:
-            lk = j.link
-            Ii = spatial_inertia(lk.mass, lk.r_cg, lk.inertia_cg)
-            Ai = link_added_mass(lk, rho) if self.with_added_mass else None
-            if Ai is not None:
-                Ii = Ii + Ai
-            bodies.append(
-                _Body(Ii, Ai, lk.mass, lk.volume, np.asarray(lk.r_cg), np.asarray(lk.r_cb))
-            )
-        return bodies
-
-    def _restoring_force(self, body: _Body, g_dir):
-        """Gravity + buoyancy wrench on a body, in its frame; ``g_dir`` = NED z in body axes."""
-        g = self.robot.gravity
-        Fg = body.mass * g * g_dir
-        Fb = -self.robot.water_density * body.volume * g * g_dir
-        Mo = ca.cross(ca.DM(body.r_cg), Fg) + ca.cross(ca.DM(body.r_cb), Fb)
-        return ca.vertcat(Fg + Fb, Mo)
-
-    def _kinematics(self, q):
-        """Frames of every body: (R_ned_i, p_ned_i) and per-link (R_parent_i, p_parent_i)."""
-        R_nb = rpy_matrix(q[3], q[4], q[5])
-        frames = [(R_nb, q[0:3])]
-        rel = []
-        for i, j in enumerate(self.robot.joints):
-            R_rel = ca.mtimes(ca.DM(j.R_parent_to_joint), axis_rotation(j.axis, q[6 + i]))
-            p_rel = ca.DM(np.asarray(j.origin_xyz))
-            R_par, p_par = frames[-1]
-            frames.append((ca.mtimes(R_par, R_rel), p_par + ca.mtimes(R_par, p_rel)))
-            rel.append((R_rel, p_rel))
-        return frames, rel
-
-    def _rnea(self, q, w, a, inertia: bool, drag: bool, restoring: bool, current=None):
-        """Generalised forces ``tau`` (6+n) for the enabled terms; with ``current`` (3,
-        NED) the hydrodynamic terms act on each body's velocity relative to the water."""
-        n = self.robot.n_joints
-        frames, rel = self._kinematics(q)
-        ez = ca.DM([0.0, 0.0, 1.0])
-        vs, fs = [], []
-        v = w[0:6]
-        acc = a[0:6]
-        for i, body in enumerate(self._bodies):
-            if i > 0:
-                R_rel, p_rel = rel[i - 1]
-                axis = ca.DM(np.asarray(self.robot.joints[i - 1].axis))
-                S = ca.vertcat(ca.DM.zeros(3), axis)
-                v_par = vs[-1][0]
-                a_par = vs[-1][1]
-                v = motion_to_child(R_rel, p_rel, v_par) + S * w[5 + i]
-                acc = (
-                    motion_to_child(R_rel, p_rel, a_par)
-                    + S * a[5 + i]
-                    + cross_motion(v, S * w[5 + i])
-                )
-            vs.append((v, acc))
-            # the water's velocity in this body's coordinates, and the body's relative to it
-            d = None if current is None else water_velocity(frames[i][0], current)
-            v_rel = v if d is None else v - d
-            f = ca.SX.zeros(6)
-            if inertia:
-                I6 = ca.DM(body.inertia)
-                f = f + ca.mtimes(I6, acc) + cross_force(v, ca.mtimes(I6, v))
-                if d is not None and body.added is not None:
-                    f = f + added_mass_current_terms(body.added, v, d)
-            if restoring:
-                g_dir = ca.mtimes(frames[i][0].T, ez)
-                f = f - self._restoring_force(body, g_dir)
-            if drag:
-                eps = self.drag_smoothing
-                fd = (
-                    vehicle_drag(self.robot.vehicle, v_rel, eps)
-                    if i == 0
-                    else link_drag(
-                        self.robot.joints[i - 1].link, self.robot.water_density, v_rel, eps
-                    )
-                )
-                f = f - fd
-            fs.append(f)
-        tau_joint = [None] * n
-        for i in range(n, 0, -1):
-            axis = ca.DM(np.asarray(self.robot.joints[i - 1].axis))
-            S = ca.vertcat(ca.DM.zeros(3), axis)
-            tau_joint[i - 1] = ca.dot(S, fs[i])
-            R_rel, p_rel = rel[i - 1]
-            fs[i - 1] = fs[i - 1] + force_to_parent(R_rel, p_rel, fs[i])
-        return ca.vertcat(fs[0], *tau_joint) if n else fs[0]
 
     def _build(self) -> dict[str, ca.Function]:
         nd = self.n_dof
@@ -239,14 +114,15 @@ class Dynamics:
         a = ca.SX.sym("w_dot", nd)
         zero = ca.SX.zeros(nd)
         rd, rr = self.with_drag, self.with_restoring
+        rnea = self._newton_euler.tau
 
-        tau_id = self._rnea(q, w, a, True, rd, rr)
-        M = ca.jacobian(self._rnea(q, zero, a, True, False, False), a)
+        tau_id = rnea(q, w, a, True, rd, rr)
+        M = ca.jacobian(rnea(q, zero, a, True, False, False), a)
         M = 0.5 * (M + M.T)
-        bias = self._rnea(q, w, zero, True, rd, rr)
-        coriolis = self._rnea(q, w, zero, True, False, False)
-        drag_vec = self._rnea(q, w, zero, False, True, False) if rd else ca.SX.zeros(nd)
-        restoring = self._rnea(q, zero, zero, False, False, True) if rr else ca.SX.zeros(nd)
+        bias = rnea(q, w, zero, True, rd, rr)
+        coriolis = rnea(q, w, zero, True, False, False)
+        drag_vec = rnea(q, w, zero, False, True, False) if rd else ca.SX.zeros(nd)
+        restoring = rnea(q, zero, zero, False, False, True) if rr else ca.SX.zeros(nd)
 
         J1 = rpy_matrix(q[3], q[4], q[5])
         J2 = euler_rates_matrix(q[3], q[4])
@@ -260,9 +136,8 @@ class Dynamics:
         Bdot_w = ca.jtimes(qdot, q, qdot)
         qddot = ca.mtimes(B, a) + Bdot_w
 
-        frames, _ = self._kinematics(q)
-        R_last, p_last = frames[-1]
-        p_ee = p_last + ca.mtimes(R_last, ca.DM(np.asarray(self.robot.ee_offset)))
+        chain = self.chain.frames(q)
+        p_ee = self.chain.end_effector(chain)
         J_ee = ca.jacobian(p_ee, q)
         dq = ca.SX.sym("q_dot", nd)
         Jdot_qdot = ca.jtimes(ca.mtimes(J_ee, dq), q, dq)
@@ -271,7 +146,7 @@ class Dynamics:
         v_ee = ca.mtimes(J_ee_w, w)
         a_ee = ca.mtimes(J_ee_w, a) + ca.jtimes(v_ee, q, qdot)
         kinetic = 0.5 * ca.dot(w, ca.mtimes(M, w))
-        link_pos = ca.horzcat(*[f[1] for f in frames], p_ee).T  # (n+2, 3)
+        link_pos = ca.horzcat(*[p for _, p in chain.bodies], p_ee).T  # (n+2, 3)
 
         fns = {
             "inverse_dynamics": ca.Function(
@@ -317,10 +192,11 @@ class Dynamics:
         c = ca.SX.sym("v_c", 3)
         zero = ca.SX.zeros(nd)
         rd, rr = self.with_drag, self.with_restoring
-        tau_id = self._rnea(q, w, a, True, rd, rr, current=c)
-        bias = self._rnea(q, w, zero, True, rd, rr, current=c)
-        coriolis = self._rnea(q, w, zero, True, False, False, current=c)
-        drag = self._rnea(q, w, zero, False, True, False, current=c) if rd else ca.SX.zeros(nd)
+        rnea = self._newton_euler.tau
+        tau_id = rnea(q, w, a, True, rd, rr, current=c)
+        bias = rnea(q, w, zero, True, rd, rr, current=c)
+        coriolis = rnea(q, w, zero, True, False, False, current=c)
+        drag = rnea(q, w, zero, False, True, False, current=c) if rd else ca.SX.zeros(nd)
         R_nb = rpy_matrix(q[3], q[4], q[5])
         w_rel = ca.vertcat(w[0:3] - ca.mtimes(R_nb.T, c), w[3:])
         specs = {

@@ -57,8 +57,9 @@ from models.distances import (
     softmax_lower,
 )
 from models.errors import InvalidRequestError
+from models.kinematics import KinematicChain
 from models.robot import HullShape, Robot
-from models.spatial import axis_rotation, rpy_matrix
+from models.spatial import rpy_matrix
 
 __all__ = [
     "DEFAULT_CLEARANCE",
@@ -235,6 +236,7 @@ class CollisionModel:
     ) -> None:
         self.robot = robot
         self.hull = hull_shape(robot)
+        self.chain = KinematicChain(robot)
         self.layout = layout or EnvironmentLayout()
         self.seabed = seabed
         q = ca.SX.sym("q", robot.n_dof)
@@ -253,18 +255,10 @@ class CollisionModel:
         """``(R_ned_body, p_ned_body, [(a, b) NED ends of every link axis])``; with
         ``body`` the link ends in the body frame (``R = I``, ``p = 0``: functions of the
         joint angles alone)."""
-        if body:
-            R_nb, p_nb = ca.DM.eye(3), ca.DM.zeros(3, 1)
-        else:
-            R_nb, p_nb = rpy_matrix(q[3], q[4], q[5]), q[0:3]
-        R, p = R_nb, p_nb
-        links = []
-        for i, j in enumerate(self.robot.joints):
-            p = p + ca.mtimes(R, ca.DM(np.asarray(j.origin_xyz, dtype=float)))
-            R = ca.mtimes(R, ca.mtimes(ca.DM(j.R_parent_to_joint), axis_rotation(j.axis, q[6 + i])))
-            tip = p + ca.mtimes(R, ca.DM([j.link.length, 0.0, 0.0]))
-            links.append((p, tip))
-        return R_nb, p_nb, links
+        base = (ca.DM.eye(3), ca.DM.zeros(3, 1)) if body else None
+        frames = self.chain.frames(q, base)
+        R_nb, p_nb = frames.bodies[0]
+        return R_nb, p_nb, self.chain.link_axes(frames)
 
     # ------------------------------------------------------------------ hull
     def _hull_points(self, X_ned: Any, R_nb: Any, p_nb: Any, exact: bool) -> Any:

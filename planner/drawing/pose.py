@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from models.kinematics import KinematicChain
 from models.robot import HullShape, Robot
-from models.spatial import axis_rotation, rpy_matrix
 
 __all__ = [
     "Pose",
@@ -73,14 +73,11 @@ class PoseModel:
     def __init__(self, robot: Robot) -> None:
         self.robot = robot
         q = ca.SX.sym("q", robot.n_dof)
-        R_nb = rpy_matrix(q[3], q[4], q[5])
-        R, p = R_nb, q[0:3]
-        ends = []
-        for i, j in enumerate(robot.joints):
-            p = p + ca.mtimes(R, ca.DM(np.asarray(j.origin_xyz, dtype=float)))
-            R = ca.mtimes(R, ca.mtimes(ca.DM(j.R_parent_to_joint), axis_rotation(j.axis, q[6 + i])))
-            ends += [p, p + ca.mtimes(R, ca.DM([j.link.length, 0.0, 0.0]))]
-        p_ee = p + ca.mtimes(R, ca.DM(np.asarray(robot.ee_offset, dtype=float)))
+        chain = KinematicChain(robot)
+        frames = chain.frames(q)
+        R_nb = frames.bodies[0][0]
+        ends = [end for axis in chain.link_axes(frames) for end in axis]
+        p_ee = chain.end_effector(frames)
         link_ends = ca.horzcat(*ends) if ends else ca.SX(3, 0)
         self.function = ca.Function(
             "drawing_pose", [q], [R_nb, link_ends, p_ee], ["q"], ["R_nb", "link_ends", "p_ee"]

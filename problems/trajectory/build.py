@@ -40,16 +40,20 @@ _KIND = "trajectory-nlp/stage-functions"
 
 def code_sources() -> list[ModuleType]:
     """The modules whose change alters the compiled stage functions: the transcription,
-    the layout it indexes and the compiler driver, plus the dynamics and every ``models``
-    module it takes names from (found from its namespace, so a split of ``models`` stays
-    covered)."""
+    the layout it indexes and the compiler driver, plus the dynamics, the collision
+    geometry and every ``models`` module they take names from, transitively (found from
+    the modules' namespaces, so a split of ``models`` stays covered)."""
     mods = {m.__name__: m for m in (_transcription_module, _layout_module, _compile_module)}
-    for source in (_dynamics_module, _geometry_module):
+    todo = [_dynamics_module, _geometry_module]
+    while todo:
+        source = todo.pop()
+        if source.__name__ in mods:
+            continue
         mods[source.__name__] = source
         for obj in vars(source).values():
             mod = inspect.getmodule(obj)
             if mod is not None and mod.__name__.partition(".")[0] == "models":
-                mods[mod.__name__] = mod
+                todo.append(mod)
     return [mods[name] for name in sorted(mods)]
 
 

@@ -509,8 +509,9 @@ def test_cache_key_covers_every_source_of_the_compiled_functions():
         "problems.trajectory.compile",
         "models.dynamics",
     } <= names
-    # and the models modules the dynamics takes names from (robot data, spatial algebra)
-    assert any(n.startswith("models.") and n != "models.dynamics" for n in names)
+    # and the models modules the dynamics takes names from, transitively (the chain, the
+    # Newton-Euler pass and what it takes from drag and hydrodynamics)
+    assert {"models.kinematics", "models.newton_euler", "models.drag", "models.geometry"} <= names
 
 
 def test_cache_keys_and_atomic_publication(tmp_path, monkeypatch):
