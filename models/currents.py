@@ -60,6 +60,7 @@ import casadi as ca
 import numpy as np
 
 from models.errors import InvalidRequestError
+from models.interpolation import interp_columns
 from models.spatial import cross_force
 
 __all__ = [
@@ -161,6 +162,5 @@ class CurrentProfile:
     def at(self, t: np.ndarray | float) -> np.ndarray:
         """``v_c(t)`` [m/s]: (len(t), 3), or (3,) for a scalar ``t`` [s]."""
         tt = np.asarray(t, dtype=float)
-        cols = [np.interp(tt.ravel(), self.times, self.values[:, i]) for i in range(3)]
-        out = np.column_stack(cols)
+        out = interp_columns(self.times, self.values, tt.ravel())
         return out[0] if tt.ndim == 0 else out

@@ -1,14 +1,14 @@
 """The job function of ``uvms-plan batch``: one plan request in, one outcome dict out.
 
-It runs in a worker process (local pool or Dask worker). Robots and their
-:class:`models.Dynamics` are cached per process (``functools.lru_cache``: workers are
-processes, so nothing is shared between them), so the CasADi functions are built once
-per worker and reused by every job it runs.
+It runs in a worker process (local pool or Dask worker). The robot's
+:class:`models.Dynamics` comes from the process's one Dynamics cache
+(:func:`models.dynamics_cache.shared_dynamics`: workers are processes, so nothing is
+shared between them), so the CasADi functions are built once per worker and robot
+description and reused by every job it runs.
 """
 
 from __future__ import annotations
 
-import functools
 import os
 import socket
 import time
@@ -22,13 +22,14 @@ __all__ = ["decode_job_request", "plan_job"]
 _PLACEHOLDER_ROBOT = "robot-file"
 
 
-@functools.lru_cache(maxsize=8)
 def _robot_and_dynamics(robot: str) -> tuple[Any, Any]:
-    """``(Robot, Dynamics)`` for a preset name or robot file path, built once per process."""
+    """``(Robot, Dynamics)`` for a preset name or robot file path (the robot read each
+    time, its Dynamics built once per description)."""
     import models
+    from models.dynamics_cache import shared_dynamics
 
     rob = models.load_robot(robot)
-    return rob, models.Dynamics(rob)
+    return rob, shared_dynamics(rob)
 
 
 def _is_robot_path(robot: Any) -> bool:

@@ -18,6 +18,7 @@ import numpy as np
 
 from models.errors import InvalidRequestError
 from models.geometry import CollisionModel, EnvironmentLayout, hull_shape
+from models.interpolation import interp_columns
 from models.robot import Robot
 from planner.drawing.pose import (
     Pose,
@@ -153,8 +154,7 @@ class Scene:
     # ------------------------------------------------------------------ numbers
     def q_at(self, t: float) -> np.ndarray:
         """Configuration (6+n,) at task time ``t`` [s] (linear between nodes, clamped)."""
-        pt = self.plan.t
-        return np.array([np.interp(t, pt, self.plan.q[:, j]) for j in range(self.plan.q.shape[1])])
+        return interp_columns(self.plan.t, self.plan.q, [float(t)])[0]
 
     def pose_at(self, t: float) -> Pose:
         """The :class:`~planner.drawing.pose.Pose` at ``t`` [s]."""

@@ -5,8 +5,12 @@ module             holds
 =================  ====================================================================
 ``loop``           :class:`ClosedLoop` (built once per robot, run on many plans)
 ``simulate``       :func:`simulate`: one plan, one flight
+``flight``         the control periods of one flight, stepped
+``loop_functions`` the loop's CasADi Functions, still water or in a current (one
+                   builder)
 ``plant``          the perturbed robot, thruster models, faults and the plant's CasADi
                    Functions (RK4 over one control period)
+``currents``       the true ocean current of a run (mean, error, disturbance)
 ``control``        the controller interface and computed torque + allocation QP
 ``saturation``     the paper's dynamic-state-feedback saturation law (eqs. 27-37)
 ``references``     the plan's references at the control instants

@@ -34,27 +34,14 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, NamedTuple, Protocol
+from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from models.currents import MAX_CURRENT_SPEED, CurrentProfile
-from models.dynamics import Dynamics
 from models.errors import InvalidRequestError
-from models.robot import Robot
-from planner.simulation.control import build_computed_torque
-from planner.simulation.plant import Plant, build_plant
-from planner.simulation.saturation import build_saturation_terms
 
-__all__ = [
-    "CurrentError",
-    "CurrentFunctions",
-    "GaussMarkov",
-    "LoopModels",
-    "TrueCurrent",
-    "current_functions",
-]
+__all__ = ["CurrentError", "GaussMarkov", "TrueCurrent"]
 
 #: Default disturbance: stationary standard deviation [m/s] and correlation time [s].
 GAUSS_MARKOV_STD = 0.05
@@ -251,38 +238,3 @@ def _with_error(
         values = (values @ Rz.T) * factor[:, None]
         drawn = {"speed_error": dv, "direction_error_deg": math.degrees(dpsi)}
     return CurrentProfile.of(base.times, values), drawn
-
-
-class CurrentFunctions(NamedTuple):
-    """A closed loop's Functions in a current (``v_c`` the last input of each): the plant
-    (true current), computed torque and, for the saturation law, its terms (the current
-    the controller knows)."""
-
-    plant: Plant
-    computed_torque: ca.Function
-    saturation_terms: ca.Function | None
-
-
-class LoopModels(Protocol):
-    """What :func:`current_functions` reads of a closed loop (a
-    :class:`~planner.simulation.loop.ClosedLoop`)."""
-
-    plant_robot: Robot
-    plant_dyn: Dynamics
-    nominal: Dynamics
-    thrusters: str
-    dt: float
-    n_sub: int
-    controller_name: str
-
-
-def current_functions(loop: LoopModels) -> CurrentFunctions:
-    """A closed loop's :class:`CurrentFunctions`: the plant of ``loop.plant_robot`` (its
-    model, thruster model and RK4 steps) and the controller on ``loop.nominal`` (with the
-    saturation law's terms when that is the loop's controller)."""
-    plant = build_plant(loop.plant_robot, loop.plant_dyn, loop.thrusters, loop.dt, loop.n_sub, True)
-    terms = None
-    if loop.controller_name == "saturation":
-        E = np.asarray(loop.nominal.robot.allocation_matrix)
-        terms = build_saturation_terms(loop.nominal, E, current=True)
-    return CurrentFunctions(plant, build_computed_torque(loop.nominal, current=True), terms)

@@ -39,47 +39,36 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Mapping
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
 from models._arrays import readonly as _ro
-from models.dynamics import Dynamics
+from models.dynamics_cache import shared_dynamics
 from models.errors import InvalidRequestError, UnknownNameError
 from models.robot import Robot
 from planner.plan_result import Plan
-from planner.simulation.control import ComputedTorque, Controller, build_computed_torque
-from planner.simulation.currents import CurrentFunctions, TrueCurrent, current_functions
+from planner.simulation.control import ComputedTorque, Controller
+from planner.simulation.currents import TrueCurrent
+from planner.simulation.flight import fly
 from planner.simulation.gains import resolve_gains
+from planner.simulation.loop_functions import LoopFunctions, build_loop_functions
 from planner.simulation.noise import SensorNoise
 from planner.simulation.plant import (
     JOINT_MOTOR_EFFICIENCY,
     THRUSTER_MODELS,
-    Plant,
-    build_plant,
     perturbed_robot,
 )
 from planner.simulation.references import References
 from planner.simulation.replanning import Replanner, ReplanPolicy
 from planner.simulation.rollout import Rollout, metrics_of
-from planner.simulation.saturation import JerkReferences, SaturationLaw, build_saturation_terms
+from planner.simulation.saturation import JerkReferences, SaturationLaw
 from problems.allocation import AllocationQP
 
 __all__ = ["CONTROLLERS", "ClosedLoop"]
 
 #: Closed-loop controllers: computed torque + allocation QP, or the paper's saturation law.
 CONTROLLERS = ("computed-torque", "saturation")
-
-
-class _Flight(NamedTuple):
-    """What the loop recorded: plant states (K+1, 2 (6+n) + n_s), commands (K, p),
-    controller outputs (K, 6+n), unmet demand (K,) and the count of each step status."""
-
-    X: np.ndarray
-    F_cmd: np.ndarray
-    tau: np.ndarray
-    unmet: np.ndarray
-    statuses: dict[str, int]
 
 
 class ClosedLoop:
@@ -166,31 +155,38 @@ class ClosedLoop:
         self.control_dt = float(control_dt)
         self.n_sub = n_sub
         self.dynamics_options = opts
-        self.nominal = Dynamics(robot, **opts)
+        self.nominal = shared_dynamics(robot, **opts)
         self.plant_robot = perturbed_robot(robot, self.model_error, self.seed)
         self.plant_dyn = (
-            self.nominal if self.plant_robot is robot else Dynamics(self.plant_robot, **opts)
+            self.nominal if self.plant_robot is robot else shared_dynamics(self.plant_robot, **opts)
         )
-        self._plant = build_plant(self.plant_robot, self.plant_dyn, thrusters, self.dt, n_sub)
-        self._computed_torque = build_computed_torque(self.nominal)
-        self._sat_terms = (
-            build_saturation_terms(self.nominal, np.asarray(robot.allocation_matrix))
-            if controller == "saturation"
-            else None
-        )
+        self._still = self._functions(current=False)
+        self._plant = self._still.plant
         self._qp = AllocationQP(
             robot.allocation_matrix, robot.actuator_limits, backend=allocation_backend
         )
         self.allocation_backend = allocation_backend
-        self._in_current: CurrentFunctions | None = None  # built on the first run in a current
+        self._in_current: LoopFunctions | None = None  # built on the first run in a current
         self._lock = threading.Lock()
         self.build_time = time.perf_counter() - t0
 
-    def _current_parts(self) -> CurrentFunctions:
+    def _functions(self, current: bool) -> LoopFunctions:
+        return build_loop_functions(
+            self.plant_robot,
+            self.plant_dyn,
+            self.nominal,
+            self.thrusters,
+            self.dt,
+            self.n_sub,
+            self.controller_name,
+            current,
+        )
+
+    def _current_parts(self) -> LoopFunctions:
         """The plant and controller Functions in a current (built once, on first use)."""
         with self._lock:
             if self._in_current is None:
-                self._in_current = current_functions(self)
+                self._in_current = self._functions(current=True)
         return self._in_current
 
     @property
@@ -198,9 +194,9 @@ class ClosedLoop:
         """The CasADi Functions: ``plant_rhs``, ``plant_period``, ``plant_outputs``,
         ``computed_torque`` and, for the saturation controller, ``saturation_terms``."""
         f = dict(self._plant.functions)
-        f["computed_torque"] = self._computed_torque
-        if self._sat_terms is not None:
-            f["saturation_terms"] = self._sat_terms
+        f["computed_torque"] = self._still.computed_torque
+        if self._still.saturation_terms is not None:
+            f["saturation_terms"] = self._still.saturation_terms
         return f
 
     def run(
@@ -261,8 +257,8 @@ class ClosedLoop:
 
         t_wall = time.perf_counter()
         controller = self._controller(plan, refs, g, parts, water)
-        flight = self._fly(
-            controller, x0, meas_noise, ctrl_masks, plant_masks, replanner, plant, currents
+        flight = fly(
+            plant.period, controller, x0, meas_noise, ctrl_masks, plant_masks, replanner, currents
         )
         wall = time.perf_counter() - t_wall
 
@@ -341,7 +337,7 @@ class ClosedLoop:
         plan: Plan,
         refs: References,
         gains: Mapping[str, np.ndarray],
-        parts: CurrentFunctions | None = None,
+        parts: LoopFunctions | None = None,
         water: TrueCurrent | None = None,
     ) -> Controller:
         """A fresh controller of this loop's kind for one run (in a current: knowing the
@@ -349,55 +345,7 @@ class ClosedLoop:
         known = None if water is None else water.planned
         if self.controller_name == "saturation":
             jerk_refs = JerkReferences.from_plan(self.nominal, plan, refs)
-            terms = self._sat_terms if parts is None else parts.saturation_terms
+            terms = (parts or self._still).saturation_terms
             return SaturationLaw(terms, self.robot, gains, jerk_refs, self.control_dt, known)
-        ct = self._computed_torque if parts is None else parts.computed_torque
+        ct = (parts or self._still).computed_torque
         return ComputedTorque(ct, self._qp, gains, refs, self.control_dt, current=known)
-
-    def _fly(
-        self,
-        controller: Controller,
-        x0: np.ndarray,
-        meas_noise: np.ndarray,
-        ctrl_masks: np.ndarray,
-        plant_masks: np.ndarray,
-        replanner: Replanner | None = None,
-        plant: Plant | None = None,
-        currents: np.ndarray | None = None,
-    ) -> _Flight:
-        """Run the loop from ``x0`` for ``K = len(meas_noise)`` control periods.
-
-        ``meas_noise`` (K, 2 (6+n)) is added to the true ``[q, w]``; ``ctrl_masks`` (K, p)
-        is the health mask the controller knows, ``plant_masks`` (K, n_sub, p) the one
-        the plant enforces per RK4 step (``currents`` (K, 3): the true current per period,
-        for a ``plant`` in a current). A non-finite plant state stops the loop: the
-        rest of the record is NaN (``diverged`` in the metrics). ``replanner`` (unforeseen
-        faults) sees every measurement before the command.
-        """
-        nd, p = self.robot.n_dof, self.robot.n_actuators
-        K = meas_noise.shape[0]
-        X = np.empty((K + 1, x0.size))
-        X[0] = x0
-        F_cmd = np.empty((K, p))
-        tau = np.empty((K, nd))
-        unmet = np.full(K, np.nan)
-        statuses: dict[str, int] = {}
-        period = (self._plant if plant is None else plant).period
-        x = x0
-        for k in range(K):
-            y = x[: 2 * nd] + meas_noise[k]
-            if replanner is not None:
-                replanner.step(k, y)
-            cmd = controller.command(k, y, ctrl_masks[k])
-            statuses[cmd.status] = statuses.get(cmd.status, 0) + 1
-            unmet[k] = cmd.unmet
-            extra = () if currents is None else (currents[k],)
-            x = np.asarray(period(x, cmd.F, plant_masks[k].T, *extra)).ravel()
-            F_cmd[k], tau[k] = cmd.F, cmd.tau
-            if not np.all(np.isfinite(x)):
-                X[k + 1 :] = np.nan
-                F_cmd[k + 1 :] = np.nan
-                tau[k + 1 :] = np.nan
-                break
-            X[k + 1] = x
-        return _Flight(X, F_cmd, tau, unmet, statuses)

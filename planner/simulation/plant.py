@@ -35,12 +35,18 @@ import numpy as np
 
 from models.dynamics import Dynamics
 from models.robot import Robot
-from models.thrusters import ThrusterModel, ThrusterParams, make_thruster_model
+from models.thrusters import (
+    THRUSTER_MODEL_KINDS,
+    ThrusterModel,
+    ThrusterParams,
+    make_thruster_model,
+)
 
 __all__ = ["JOINT_MOTOR_EFFICIENCY", "THRUSTER_MODELS", "Plant", "build_plant", "perturbed_robot"]
 
-#: Thruster models between commanded and delivered thrust.
-THRUSTER_MODELS = ("healey", "first-order", "ideal")
+#: Thruster models between commanded and delivered thrust: the kinds of
+#: :func:`models.thrusters.make_thruster_model` (the one list).
+THRUSTER_MODELS = THRUSTER_MODEL_KINDS
 
 #: Efficiency of the joint motors' drives (P_elec = |tau qdot| / efficiency) [-].
 JOINT_MOTOR_EFFICIENCY = 0.8

@@ -6,17 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from models.interpolation import interp_columns
 from planner.plan_result import Plan
 
 __all__ = ["References", "interp_columns"]
-
-
-def interp_columns(t_src: np.ndarray, y: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Each column of ``y`` (samples at ``t_src``) interpolated linearly at ``t``.
-
-    Outside ``t_src`` the end values are held (:func:`numpy.interp`).
-    """
-    return np.column_stack([np.interp(t, t_src, y[:, j]) for j in range(y.shape[1])])
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ import numpy as np
 
 from models.dynamics import Dynamics
 from models.errors import InvalidRequestError
+from models.interpolation import interp_columns
 
 __all__ = ["NodeGuess", "ik_guess", "resample_guess"]
 
@@ -93,10 +94,6 @@ def ik_guess(
     return NodeGuess(q, w, a, _forces(dyn, q, w, a, node_masks, F_lo, F_hi, current))
 
 
-def _interp(t_src: np.ndarray, x: np.ndarray, t_dst: np.ndarray) -> np.ndarray:
-    return np.stack([np.interp(t_dst, t_src, x[:, j]) for j in range(x.shape[1])], axis=1)
-
-
 def resample_guess(
     t_dst: np.ndarray,
     t: np.ndarray,
@@ -120,7 +117,7 @@ def resample_guess(
                 f"warm_start.{name}: must have shape ({t.shape[0]}, n), got {x.shape}",
                 field=f"warm_start.{name}",
             )
-        out[name] = _interp(t, x, t_dst)
+        out[name] = interp_columns(t, x, t_dst)
     F = np.asarray(F, dtype=float)
     if F.ndim != 2 or F.shape[0] not in (t.shape[0], t.shape[0] - 1):
         raise InvalidRequestError(
@@ -133,4 +130,4 @@ def resample_guess(
         nodes[0], nodes[-1] = F[0], F[-1]
         nodes[1:-1] = 0.5 * (F[:-1] + F[1:])
         F = nodes
-    return NodeGuess(out["q"], out["w"], out["w_dot"], _interp(t, F, t_dst))
+    return NodeGuess(out["q"], out["w"], out["w_dot"], interp_columns(t, F, t_dst))
