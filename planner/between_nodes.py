@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.geometry import hull_shape
+from models.bodies import hull_reach, hull_shape
 from models.robot import Robot
 from planner.metrics import hermite_points
 
@@ -49,16 +49,7 @@ def reaches(robot: Robot) -> tuple[float, np.ndarray]:
         r[j] = tail
         tail += float(np.linalg.norm(joints[j].origin_xyz))
     hull = hull_shape(robot)
-    size = np.asarray(hull.size, dtype=float)
-    if hull.kind == "ellipsoid":
-        extent = float(size.max())
-    elif hull.kind == "capsule":  # [half_length, radius, radius]
-        extent = float(size[0] + size[1])
-    elif hull.kind == "box":
-        extent = float(np.linalg.norm(size))
-    else:  # no hull
-        extent = 0.0
-    return max(float(np.linalg.norm(hull.center)) + extent, tail), r
+    return max(float(np.linalg.norm(hull.center)) + hull_reach(hull), tail), r
 
 
 #: ``int_0^1 |H'(s)| ds`` of both cubic Hermite basis functions of the node rates

@@ -16,11 +16,11 @@ from typing import Any
 import numpy as np
 
 from models.build_cache import BuildCache
+from models.environment import Environment, EnvironmentLayout
 from models.errors import InfeasibleProblemError
-from models.geometry import CollisionModel, EnvironmentLayout, is_environment_pair
+from models.geometry import CollisionModel, is_environment_pair
 from models.robot import Robot
 from planner.between_nodes import between_samples, reaches
-from planner.requests.environment import Environment
 
 __all__ = [
     "BETWEEN_TOL",
@@ -143,10 +143,9 @@ def clearance_report(
 
 def _checking(robot: Robot, environment: Environment) -> tuple[CollisionModel, np.ndarray]:
     """The checking model of ``environment``'s layout and its environment vector."""
-    counts = environment.counts()
-    layout = EnvironmentLayout(counts["sphere"], counts["capsule"], counts["box"])
+    layout = EnvironmentLayout.fitting(environment)
     model = checking_model(robot, layout, environment.seabed is not None)
-    return model, layout.encode(environment.as_dict(), environment.clearance)
+    return model, layout.encode(environment)
 
 
 def require_clear_start(robot: Robot, t0: float, q0: np.ndarray, environment: Environment) -> None:

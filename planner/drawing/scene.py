@@ -16,21 +16,15 @@ from typing import Any
 
 import numpy as np
 
+from models.bodies import hull_shape
+from models.environment import Environment, EnvironmentLayout
 from models.errors import InvalidRequestError
-from models.geometry import CollisionModel, EnvironmentLayout, hull_shape
+from models.geometry import CollisionModel
 from models.interpolation import interp_columns
+from models.meshes import capsule_mesh
 from models.robot import Robot
-from planner.drawing.pose import (
-    Pose,
-    PoseModel,
-    box_faces,
-    capsule_mesh,
-    ellipsoid_mesh,
-    hull_surface,
-    yaw_matrix,
-)
+from planner.drawing.pose import Pose, PoseModel, hull_surface
 from planner.plan_result import Plan
-from planner.requests.environment import Environment
 
 __all__ = ["COLOURS", "Scene", "contact_model", "instants", "legend_handles", "set_view"]
 
@@ -105,8 +99,7 @@ def legend_handles(
 def contact_model(robot: Robot, environment: Environment) -> CollisionModel:
     """The collision model of the contact checks: ``robot`` with slots for exactly the
     obstacles of ``environment``, links sampled every ``1 / 20`` of their length."""
-    counts = environment.counts()
-    layout = EnvironmentLayout(counts["sphere"], counts["capsule"], counts["box"])
+    layout = EnvironmentLayout.fitting(environment)
     return CollisionModel(robot, samples=2, layout=layout, fine_samples=_CONTACT_SAMPLES)
 
 
@@ -147,8 +140,7 @@ class Scene:
             self._contact_model = contact_model(robot, self.environment)
         self._contact_env = None
         if self._contact_model is not None:
-            env = {k: v for k, v in self.environment.as_dict().items() if k != "clearance"}
-            self._contact_env = self._contact_model.layout.encode(env, 0.0)
+            self._contact_env = self._contact_model.layout.encode(self.environment, 0.0)
         self.lo, self.hi = self._bounds()
 
     # ------------------------------------------------------------------ numbers
@@ -191,9 +183,11 @@ class Scene:
             pts.append(self.pose_model(q).points())
         P = np.vstack(pts)
         lo, hi = P.min(axis=0) - reach, P.max(axis=0) + reach
-        for kind, body in self._obstacles():
-            c, r = self._obstacle_extent(kind, body)
-            lo, hi = np.minimum(lo, c - r), np.maximum(hi, c + r)
+        for _, shape in self.environment.numbered():
+            extent = shape.extent()  # None: unbounded (drawn cut to the box)
+            if extent is not None:
+                c, r = extent
+                lo, hi = np.minimum(lo, c - r), np.maximum(hi, c + r)
         seabed = self._seabed_plane()
         if seabed is not None:
             n, d = seabed
@@ -203,29 +197,10 @@ class Scene:
         pad = 0.05 * np.max(hi - lo)
         return lo - pad, hi + pad
 
-    def _obstacles(self) -> list[tuple[str, Any]]:
-        return [(o.kind, getattr(o, o.kind)) for o in self.environment.obstacles]
-
-    @staticmethod
-    def _obstacle_extent(kind: str, body: Any) -> tuple[np.ndarray, float]:
-        """Centre and bounding radius of an obstacle [m]."""
-        if kind == "sphere":
-            return np.asarray(body.center, dtype=float), float(body.radius)
-        if kind == "capsule":
-            a, b = np.asarray(body.a, dtype=float), np.asarray(body.b, dtype=float)
-            return 0.5 * (a + b), 0.5 * float(np.linalg.norm(b - a)) + float(body.radius)
-        return np.asarray(body.center, dtype=float), float(np.linalg.norm(body.half_extents))
-
     def _seabed_plane(self) -> tuple[np.ndarray, float] | None:
         """``(n, d)`` of the seabed ``n . x = d`` (unit ``n``), or None."""
         sb = self.environment.seabed
-        if sb is None:
-            return None
-        if sb.depth is not None:
-            return np.array([0.0, 0.0, 1.0]), float(sb.depth)
-        n = np.asarray(sb.normal, dtype=float)
-        n = n / np.linalg.norm(n)
-        return n, float(n @ np.asarray(sb.point, dtype=float))
+        return None if sb is None else sb.plane()
 
     # ------------------------------------------------------------------ drawing
     def draw(
@@ -314,20 +289,14 @@ class Scene:
         seabed = self._seabed_plane()
         if seabed is not None:
             self._draw_seabed(ax, *seabed, c["contact"] if "seabed" in contacts else c["seabed"])
-        counters = {"sphere": 0, "capsule": 0, "box": 0}
-        for kind, body in self._obstacles():
-            name = f"{kind} {counters[kind]}"
-            counters[kind] += 1
+        for name, shape in self.environment.numbered():
             colour = c["contact"] if name in contacts else c["obstacle"]
-            if kind == "sphere":
-                grid = ellipsoid_mesh(body.center, np.eye(3), np.full(3, body.radius), n)
-                ax.plot_surface(*_enu(np.stack(grid, axis=-1)), color=colour, alpha=0.5, lw=0)
-            elif kind == "capsule":
-                grid = capsule_mesh(body.a, body.b, body.radius, n)
-                ax.plot_surface(*_enu(np.stack(grid, axis=-1)), color=colour, alpha=0.5, lw=0)
-            else:
-                faces = box_faces(body.center, yaw_matrix(body.yaw), body.half_extents)
-                self._faces(ax, faces, colour, 0.5)
+            surface = shape.surface(self.lo, self.hi, n)
+            if "grid" in surface:
+                grid = np.stack(surface["grid"], axis=-1)
+                ax.plot_surface(*_enu(grid), color=colour, alpha=0.5, lw=0)
+            elif "faces" in surface:
+                self._faces(ax, surface["faces"], colour, 0.5)
 
     def _draw_seabed(self, ax: Any, n: np.ndarray, d: float, colour: str) -> None:
         """The plane ``n . x = d`` over the drawing's horizontal extent (if not vertical)."""

@@ -318,13 +318,10 @@ def _build_options(build: NLPOptions | None, environment: Environment) -> NLPOpt
     parameter its environment needs (unless the request set them itself)."""
     build = build or NLPOptions()
     given = build.model_fields_set
-    counts = environment.counts()
     changes = {
         "current": environment.current_ned is not None,
         "seabed_rows": environment.seabed is not None,
-        "sphere_slots": _slots(counts["sphere"]),
-        "capsule_slots": _slots(counts["capsule"]),
-        "box_slots": _slots(counts["box"]),
+        **{f"{kind}_slots": _slots(n) for kind, n in environment.counts().items()},
     }
     return build.replaced(**{k: v for k, v in changes.items() if k not in given})
 

@@ -1,177 +1,33 @@
-"""The environment of a request: a seabed, obstacles, the clearance to keep, a current.
-
-``{"seabed": {"depth": 8.0}, "obstacles": [{"sphere": {"center": [3, 0, 5], "radius":
-0.3}}], "clearance": 0.1, "current": [0.0, 0.3, 0.0]}``; all positions NED [m] (x north,
-y east, z down), the same frame as the task and the start state.
-
-* ``seabed``: ``{"depth": d}`` (the horizontal plane ``z = d``; bodies stay above it,
-  ``z <= d``) or ``{"point": [x, y, z], "normal": [nx, ny, nz]}`` (``normal`` points into
-  the seabed, e.g. ``[0, 0, 1]`` for a flat one; bodies stay on the side
-  ``normal . (x - point) <= 0``).
-* ``obstacles``: spheres ``{"center", "radius"}``, capsules ``{"a", "b", "radius"}`` (the
-  segment a-b inflated by the radius), boxes ``{"center", "half_extents", "yaw"}`` (yaw
-  [rad] about NED z).
-* ``clearance`` [m]: what the hull and every link keep from the seabed, the obstacles,
-  the hull (links) and each other (non-adjacent links); default 0.05 m.
-* ``current`` [m/s]: the water's velocity, NED (``[0, 0.3, 0]``: 0.3 m/s towards east),
-  constant over the plan and uniform (irrotational), each component and the speed at
-  most 5 m/s; default none (still water). Every method plans in it (hydrodynamic forces
-  at the velocity relative to the water, :mod:`models.currents`), and a current the
-  healthy thrusters cannot hold the robot against is refused before planning. A current
-  of ``[0, 0, 0]`` is still water: the plan is the same, bit for bit.
-
-The vehicle's hull and every link are checked (:mod:`models.geometry`); ``udmp-nlp``
-keeps them clear as constraints, the closed forms report what they hit.
-"""
+"""The environment of a request (seabed, obstacles, clearance, current): declared in
+:mod:`models.environment`, where the collision geometry that reads it lives, and re-exported
+here with the other request models (the wire format is that module's). The obstacle
+shapes are the catalogue :data:`models.environment.SHAPES`; the first three's classes keep
+their names here for the scripts that import them."""
 
 from __future__ import annotations
 
-from typing import Annotated, Any, ClassVar
-
-import numpy as np
-from pydantic import Field, model_validator
-
-from models.currents import MAX_CURRENT_SPEED
-from models.declared import HERE, Declared, Float, custom_error
-from models.geometry import DEFAULT_CLEARANCE
-from models.ranges import MAX_POSITION
+from models.environment import (
+    DEFAULT_CLEARANCE,
+    MAX_OBSTACLES,
+    SHAPES,
+    Environment,
+    Obstacle,
+    Position,
+    Seabed,
+)
+from models.environment.shapes.box import BoxObstacle
+from models.environment.shapes.capsule import CapsuleObstacle
+from models.environment.shapes.sphere import SphereObstacle
 
 __all__ = [
     "DEFAULT_CLEARANCE",
     "MAX_OBSTACLES",
+    "SHAPES",
     "BoxObstacle",
     "CapsuleObstacle",
     "Environment",
     "Obstacle",
+    "Position",
     "Seabed",
     "SphereObstacle",
 ]
-
-#: Most obstacles of each kind in one request.
-MAX_OBSTACLES = {"sphere": 8, "capsule": 4, "box": 4}
-
-#: A NED coordinate [m]: within 100 km of the origin.
-Coordinate = Annotated[Float, Field(ge=-MAX_POSITION, le=MAX_POSITION)]
-Position = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
-Size = Annotated[Float, Field(gt=0.0, le=1e3)]
-#: A component of the current [m/s].
-CurrentComponent = Annotated[Float, Field(ge=-MAX_CURRENT_SPEED, le=MAX_CURRENT_SPEED)]
-
-
-class Seabed(Declared):
-    """A plane the bodies stay above: ``depth`` [m], or ``point`` and ``normal``."""
-
-    depth: Annotated[Float, Field(ge=-1.1e4, le=1.1e4, description="z of the plane [m]")] = None
-    point: Position = None
-    normal: Annotated[
-        list[Annotated[Float, Field(ge=-1e3, le=1e3)]],
-        Field(min_length=3, max_length=3, description="a direction (normalised here)"),
-    ] = None
-
-    @model_validator(mode="after")
-    def _one_form(self) -> Seabed:
-        plane = self.point is not None or self.normal is not None
-        if (self.depth is not None) == plane:
-            raise custom_error(f"{HERE} must give either depth, or point and normal")
-        if plane:
-            if self.point is None or self.normal is None:
-                raise custom_error(f"{HERE} needs both point and normal")
-            if float(np.linalg.norm(self.normal)) < 1e-9:
-                raise custom_error(f"{HERE}.normal must be non-zero", ".normal")
-        return self
-
-
-class SphereObstacle(Declared):
-    center: Position
-    radius: Size
-
-
-class CapsuleObstacle(Declared):
-    a: Position
-    b: Position
-    radius: Size
-
-
-class BoxObstacle(Declared):
-    center: Position
-    half_extents: Annotated[list[Size], Field(min_length=3, max_length=3)]
-    yaw: Annotated[Float, Field(ge=-2 * np.pi, le=2 * np.pi, description="[rad]")] = 0.0
-
-
-class Obstacle(Declared):
-    """Exactly one of ``sphere``, ``capsule``, ``box``."""
-
-    sphere: SphereObstacle = None
-    capsule: CapsuleObstacle = None
-    box: BoxObstacle = None
-
-    @model_validator(mode="before")
-    @classmethod
-    def _one_kind(cls, data: Any) -> Any:
-        if isinstance(data, dict) and sum(k in data for k in ("sphere", "capsule", "box")) != 1:
-            raise custom_error(f"{HERE} must have exactly one of 'sphere', 'capsule', 'box'")
-        return data
-
-    @property
-    def kind(self) -> str:
-        return next(k for k in ("sphere", "capsule", "box") if getattr(self, k) is not None)
-
-
-class Environment(Declared):
-    """Seabed, obstacles, clearance (NED, metres) and current (NED, m/s) of a request."""
-
-    where: ClassVar[str] = "environment"
-
-    seabed: Seabed = None
-    obstacles: Annotated[list[Obstacle], Field(max_length=sum(MAX_OBSTACLES.values()))] = Field(
-        default_factory=list
-    )
-    clearance: Annotated[Float, Field(ge=0.0, le=10.0, description="[m]")] = DEFAULT_CLEARANCE
-    current: Annotated[
-        list[CurrentComponent],
-        Field(
-            min_length=3,
-            max_length=3,
-            description=(
-                f"ocean current, NED [m/s] (constant, uniform); speed at most "
-                f"{MAX_CURRENT_SPEED:g} m/s"
-            ),
-        ),
-    ] = None
-
-    @model_validator(mode="after")
-    def _speed(self) -> Environment:
-        if self.current is not None:
-            speed = float(np.linalg.norm(self.current))
-            if speed > MAX_CURRENT_SPEED:
-                raise custom_error(
-                    f"{HERE}.current has a speed of {speed:.4g} m/s; at most "
-                    f"{MAX_CURRENT_SPEED:g} m/s",
-                    ".current",
-                )
-        return self
-
-    @property
-    def current_ned(self) -> np.ndarray | None:
-        """The current (3,) NED [m/s], or None in still water (none given, or zero)."""
-        if self.current is None or not any(self.current):
-            return None
-        return np.asarray(self.current, dtype=float)
-
-    @model_validator(mode="after")
-    def _counts(self) -> Environment:
-        for kind, n in self.counts().items():
-            if n > MAX_OBSTACLES[kind]:
-                raise custom_error(
-                    f"{HERE}.obstacles holds {n} {kind} obstacles; at most {MAX_OBSTACLES[kind]}",
-                    ".obstacles",
-                )
-        return self
-
-    def counts(self) -> dict[str, int]:
-        """Obstacles per kind."""
-        return {k: sum(o.kind == k for o in self.obstacles) for k in MAX_OBSTACLES}
-
-    def as_dict(self) -> dict[str, Any]:
-        """The plain dict (what :meth:`models.geometry.EnvironmentLayout.encode` reads)."""
-        return self.model_dump(exclude_none=True)

@@ -13,6 +13,7 @@ import hashlib
 import inspect
 import time
 import warnings
+from collections.abc import Mapping
 from pathlib import Path
 from types import ModuleType
 
@@ -24,7 +25,7 @@ import problems.trajectory.compile as _compile_module
 import problems.trajectory.layout as _layout_module
 import problems.trajectory.transcription as _transcription_module
 from models.dynamics import Dynamics
-from models.geometry import CollisionModel, EnvironmentLayout
+from models.geometry import CollisionModel
 from models.robot import Robot
 from problems.trajectory.built import BuiltNLP
 from problems.trajectory.cache import SolverCache
@@ -38,22 +39,29 @@ __all__ = ["build_nlp", "code_sources", "code_version", "collision_model"]
 _KIND = "trajectory-nlp/stage-functions"
 
 
+#: ``models`` modules that never reach an expression (validation, error messages): left
+#: out of the key, so that a new message does not recompile every build.
+_NOT_CODE = frozenset({"models.declared", "models.errors"})
+
+
 def code_sources() -> list[ModuleType]:
     """The modules whose change alters the compiled stage functions: the transcription,
     the layout it indexes and the compiler driver, plus the dynamics, the collision
     geometry and every ``models`` module they take names from, transitively (found from
-    the modules' namespaces, so a split of ``models`` stays covered)."""
+    the modules' namespaces, the classes of a registry such as the obstacle shapes'
+    included, so a split of ``models`` stays covered), but those of ``_NOT_CODE``."""
     mods = {m.__name__: m for m in (_transcription_module, _layout_module, _compile_module)}
     todo = [_dynamics_module, _geometry_module]
     while todo:
         source = todo.pop()
-        if source.__name__ in mods:
+        if source.__name__ in mods or source.__name__ in _NOT_CODE:
             continue
         mods[source.__name__] = source
         for obj in vars(source).values():
-            mod = inspect.getmodule(obj)
-            if mod is not None and mod.__name__.partition(".")[0] == "models":
-                todo.append(mod)
+            for item in obj.values() if isinstance(obj, Mapping) else (obj,):
+                mod = inspect.getmodule(item)
+                if mod is not None and mod.__name__.partition(".")[0] == "models":
+                    todo.append(mod)
     return [mods[name] for name in sorted(mods)]
 
 
@@ -127,11 +135,10 @@ def collision_model(robot: Robot, options: NLPOptions) -> CollisionModel | None:
     """The clearance rows' model of a build (None when ``options.collisions`` is off)."""
     if not options.collisions:
         return None
-    slots = EnvironmentLayout(options.sphere_slots, options.capsule_slots, options.box_slots)
     return CollisionModel(
         robot,
         samples=options.collision_samples,
-        layout=slots,
+        layout=options.environment_layout(),
         fine_samples=2,
         exact=False,
         seabed=options.seabed_rows,

@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from models.environment import Environment
 from models.errors import InvalidRequestError
-from models.geometry import DEFAULT_CLEARANCE
 from models.robot import Robot
 from problems.trajectory.options import NLPSettings
 
@@ -58,7 +58,7 @@ class Request:
 
     ``t`` (N+1,) [s] and its spacing ``h`` [s]; ``ee_ref`` (N+1, 3) [m]; ``q0``, ``w0``
     (n,); ``masks`` (N, p) 0/1; ``limits`` (p, 2) [N, N m]; ``rates`` (p,) [N/s]
-    (``inf``: none); ``env`` the environment vector (:class:`models.geometry.EnvironmentLayout`,
+    (``inf``: none); ``env`` the environment vector (:class:`models.environment.EnvironmentLayout`,
     empty without collision rows); ``ee_tolerance`` (N+1,) [m] the end-effector ball radius
     per node; ``current`` (3,) the ocean current, NED [m/s] (zeros: still water).
     """
@@ -96,7 +96,7 @@ def check_request(
 
     ``default_limits`` (p, 2) are the caller's robot's actuator limits (used when
     ``limits`` is None: the built NLP is shared by every set of limits); ``environment``
-    is an environment dict (:class:`planner.requests.Environment`'s form) or None;
+    is an :class:`models.environment.Environment`, its dict form or None;
     ``ee_tolerance`` a radius per node (N+1,) [m] or None for ``settings.ee_tolerance``;
     ``current`` the ocean current (3,) NED [m/s] or None (still water; a non-zero current
     needs a build with the ``current`` option).
@@ -140,18 +140,19 @@ def check_request(
 
 def _environment(core: BuiltNLP, environment: Any) -> np.ndarray:
     """The environment vector of the build's collision model (empty without one)."""
+    env = Environment.parse(environment, "environment")
     if core.collision is None:
-        if environment and (environment.get("obstacles") or environment.get("seabed")):
+        if env.obstacles or env.seabed is not None:
             raise InvalidRequestError(
                 "environment: this NLP was built with collisions=False", field="environment"
             )
         return np.zeros(0)
-    if environment and environment.get("seabed") and not core.collision.seabed:
+    if env.seabed is not None and not core.collision.seabed:
         raise InvalidRequestError(
             "environment.seabed: this NLP was built without seabed rows (build option seabed_rows)",
             field="environment.seabed",
         )
-    return core.collision.layout.encode(environment, DEFAULT_CLEARANCE)
+    return core.collision.layout.encode(env)
 
 
 def _times(t: Any, N: int) -> tuple[np.ndarray, float]:

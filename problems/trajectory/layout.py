@@ -21,7 +21,7 @@ Parameter vector ``P = [h, c_acc (n), c_jerk (6), c_drag (n), c_effort (p), c_sm
 c_vel (n), F_scale (p), inv_tau (n), env (n_env), v_c (3, builds with a current)]``: the
 force and row scalings are numbers of the request (the actuator limits), so a new limit
 never rebuilds, ``env`` is the environment vector of
-:class:`models.geometry.EnvironmentLayout` and ``v_c`` the ocean current (NED, m/s).
+:class:`models.environment.EnvironmentLayout` and ``v_c`` the ocean current (NED, m/s).
 """
 
 from __future__ import annotations

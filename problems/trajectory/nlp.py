@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from models.dynamics import Dynamics
+from models.environment import EnvironmentLayout
 from models.errors import InvalidRequestError, PlanningTimeout
 from models.robot import Robot
 from problems.allocation.holding import HoldingLoad
@@ -105,12 +106,8 @@ class TrajectoryNLP:
     def obstacle_slots(self) -> dict[str, int]:
         """How many obstacles of each kind a solve may pass (0 without collision rows)."""
         c = self._core.collision
-        lay = c.layout if c is not None else None
-        return {
-            "sphere": lay.spheres if lay else 0,
-            "capsule": lay.capsules if lay else 0,
-            "box": lay.boxes if lay else 0,
-        }
+        layout = c.layout if c is not None else EnvironmentLayout.of()
+        return dict(layout.slots)
 
     @property
     def N(self) -> int:

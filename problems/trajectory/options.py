@@ -27,6 +27,7 @@ from typing import Annotated, Any, ClassVar, Literal, TypeVar
 from pydantic import AfterValidator, Field, Strict, field_validator
 
 from models.declared import HERE, Declared, DeclaredRoot, Float, Int, custom_error, fmt, full_match
+from models.environment import ObstacleSlots
 
 __all__ = [
     "HSL_LIBRARY_ENV",
@@ -96,7 +97,7 @@ CompilerFlag = Annotated[
 ]
 
 
-class NLPOptions(DeclaredRoot):
+class NLPOptions(ObstacleSlots):
     """Build-time options (part of the cache key).
 
     Attributes
@@ -130,9 +131,10 @@ class NLPOptions(DeclaredRoot):
         Points per link axis of those rows.
     seabed_rows
         Build the seabed rows too (a planner sets it when a request gives a seabed).
-    sphere_slots, capsule_slots, boxes_slots
+    sphere_slots, capsule_slots, box_slots, cylinder_slots
         How many obstacles of each kind a request may hold (rows exist for every slot; a
-        planner picks the smallest build that fits a request).
+        planner picks the smallest build that fits a request): one ``<kind>_slots`` per
+        shape of the catalogue, declared by :class:`models.environment.ObstacleSlots`.
     current
         Build with an ocean current as a parameter (three numbers of ``P``, given per
         solve: a new current never rebuilds): the hydrodynamic terms of the dynamics rows
@@ -155,9 +157,6 @@ class NLPOptions(DeclaredRoot):
     collisions: bool = True
     collision_samples: Annotated[Int, Field(ge=2, le=33)] = 5
     seabed_rows: bool = False
-    sphere_slots: Annotated[Int, Field(ge=0, le=8)] = 0
-    capsule_slots: Annotated[Int, Field(ge=0, le=4)] = 0
-    box_slots: Annotated[Int, Field(ge=0, le=4)] = 0
     current: bool = False
 
     @classmethod

@@ -10,8 +10,9 @@ import pytest
 
 from models import distances
 from models.distances import ellipsoid_distance, segment_distance
+from models.environment import EnvironmentLayout
 from models.errors import InvalidRequestError, RobotDescriptionError
-from models.geometry import CollisionModel, EnvironmentLayout
+from models.geometry import CollisionModel
 
 TOL = {
     "ellipsoid": 2e-5,  # [m] vs a 1601 x 801 surface grid (grid spacing ~2 mm, error ~h^2)
@@ -148,7 +149,7 @@ def test_seabed_rows_are_the_support_distances(paper_robot, paper_dyn):
     cm = CollisionModel(paper_robot)
     q = paper_robot.home_q.copy()
     q[2] = 2.0  # vehicle 2 m deep
-    env = cm.layout.encode({"seabed": {"depth": 4.0}, "clearance": 0.1}, 0.05)
+    env = cm.layout.encode({"seabed": {"depth": 4.0}, "clearance": 0.1})
     d = cm.clearance(q, env, fine=False)
     k = cm.names.index("hull / seabed")
     assert d[k] == pytest.approx(4.0 - (2.0 + 0.5) - 0.1, abs=1e-9)  # semi-axis z = 0.5
@@ -157,9 +158,7 @@ def test_seabed_rows_are_the_support_distances(paper_robot, paper_dyn):
     link_rows = [v for n, v in zip(cm.names, d) if n.endswith("link / seabed")]
     assert min(link_rows) == pytest.approx(4.0 - deepest - 0.1, abs=1e-9)
     # a tilted plane by point and normal: the same as the depth form when horizontal
-    env2 = cm.layout.encode(
-        {"seabed": {"point": [0, 0, 4.0], "normal": [0, 0, 2.0]}, "clearance": 0.1}, 0.05
-    )
+    env2 = cm.layout.encode({"seabed": {"point": [0, 0, 4.0], "normal": [0, 0, 2.0]}}, 0.1)
     np.testing.assert_allclose(cm.clearance(q, env2, fine=False), d, atol=1e-12)
 
 
@@ -176,7 +175,7 @@ def test_box_gap_is_a_lower_bound_and_exact_on_a_face(paper_robot):
 
 
 def test_inactive_slots_read_far_and_too_many_obstacles_are_refused(paper_robot):
-    cm = CollisionModel(paper_robot, layout=EnvironmentLayout(spheres=1, capsules=0, boxes=0))
+    cm = CollisionModel(paper_robot, layout=EnvironmentLayout.of({"sphere": 1}))
     env = cm.layout.encode(None, 0.05)
     d = cm.clearance(paper_robot.home_q, env, fine=False)
     assert np.all(d[[k for k, n in enumerate(cm.names) if "sphere" in n]] >= 99.0)

@@ -512,6 +512,11 @@ def test_cache_key_covers_every_source_of_the_compiled_functions():
     # and the models modules the dynamics takes names from, transitively (the chain, the
     # Newton-Euler pass and what it takes from drag and hydrodynamics)
     assert {"models.kinematics", "models.newton_euler", "models.drag", "models.geometry"} <= names
+    # every obstacle shape (their distances are rows of the NLP), not the declarations
+    from models.environment import SHAPES
+
+    assert {shape.__module__ for shape in SHAPES.values()} <= names
+    assert "models.declared" not in names
 
 
 def test_cache_keys_and_atomic_publication(tmp_path, monkeypatch):
