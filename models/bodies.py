@@ -74,6 +74,7 @@ class HullBody:
     ) -> None:
         self.hull, self.R_nb, self.p_nb = hull, R_nb, p_nb
         self.exact, self.samples = exact, samples
+        self.reach = hull_reach(hull)
 
     @property
     def center(self) -> Any:
@@ -134,11 +135,22 @@ class HullBody:
 
 
 class LinkBody:
-    """Link ``name``'s capsule: radius ``radius`` [m] about the segment ``a``-``b``,
-    sampled at ``samples`` (K,) in ``[0, 1]`` along it."""
+    """Link ``name``'s capsule: radius ``radius`` [m] about the segment ``a``-``b`` of
+    ``length`` [m], sampled at ``samples`` (K,) in ``[0, 1]`` along it; ``exact``: the
+    model's mode (its distances are exact either way)."""
 
-    def __init__(self, name: str, a: Any, b: Any, radius: float, samples: np.ndarray) -> None:
+    def __init__(
+        self,
+        name: str,
+        a: Any,
+        b: Any,
+        radius: float,
+        length: float,
+        samples: np.ndarray,
+        exact: bool = True,
+    ) -> None:
         self.name, self.a, self.b, self.radius, self.samples = name, a, b, radius, samples
+        self.reach, self.exact = 0.5 * float(length) + float(radius), exact
 
     @property
     def center(self) -> Any:

@@ -211,7 +211,9 @@ class CollisionModel:
                 )
         # obstacles: every slot of every shape, against the hull and every link
         bodies = [hull_ned] if hull else []
-        bodies += [LinkBody(names_j[i], a, b, radii[i], s_all) for i, (a, b) in enumerate(links)]
+        for i, (a, b) in enumerate(links):
+            length = robot.joints[i].link.length
+            bodies.append(LinkBody(names_j[i], a, b, radii[i], length, s_all, exact))
         for kind, count in lay.slots:
             shape, o = SHAPES[kind], off[kind]
             for k in range(count):

@@ -52,6 +52,12 @@ class Body(Protocol):
     name: str
     #: A point inside it (3,): the hull's centre, a link's midpoint.
     center: Any
+    #: Radius [m] of a ball about ``center`` that holds it.
+    reach: float
+    #: Fractions (K,) in ``[0, 1]`` of a segment where it is checked (the model's samples).
+    samples: np.ndarray
+    #: The reports' exact distances (else the NLP's rows: conservative bounds).
+    exact: bool
 
     def distance(self, X: Any) -> Any:
         """Signed distances (1, K) of the points ``X`` (3, K) to the body (never above
