@@ -146,3 +146,130 @@ def test_the_product_refers_to_no_file_outside_the_repository():
         if word in p.read_text(encoding="utf-8", errors="replace")
     ]
     assert hits == []
+
+
+# ------------------------------------------------------------------ one shared kernel
+def _trees() -> dict[str, tuple[Path, ast.Module]]:
+    return {
+        name: (path, ast.parse(path.read_text(encoding="utf-8")))
+        for name, path in _modules().items()
+    }
+
+
+def _dotted(node: ast.AST) -> str:
+    """``np.interp`` for the expression ``np.interp`` (attributes and names), else ``""``."""
+    if isinstance(node, ast.Name):
+        return node.id
+    if isinstance(node, ast.Attribute):
+        inner = _dotted(node.value)
+        return f"{inner}.{node.attr}" if inner else ""
+    return ""
+
+
+#: Modules with an OrderedDict that are not caches of built objects, or whose caches move
+#: to models.build_cache.BuildCache with work under way elsewhere (issue 26's service
+#: caches, issue 31's solver caches): shrink this list, never grow it.
+_ORDERED_DICT_ELSEWHERE = {
+    "models.build_cache": "the cache itself",
+    "service.client": "the client's record of sent requests, in order (not a cache)",
+    "service.plan_store": "issue 26: the service's plan store",
+    "service.processor": "issue 26: the service's task cache",
+    "problems.trajectory.cache": "issue 31: the solver cache's memory tier",
+    "problems.trajectory.built": "issue 31: the idle IPOPT instances of a build",
+}
+
+
+def test_one_cache_class_builds_cached_objects():
+    """Caches of built objects are models.build_cache.BuildCache: no hand-written
+    OrderedDict LRU elsewhere, and no Dynamics cached outside models/dynamics_cache.py
+    (planner builds none of its own: shared_dynamics)."""
+    bad = []
+    for name, (_, tree) in _trees().items():
+        for node in ast.walk(tree):
+            if _dotted(node).endswith("OrderedDict") and name not in _ORDERED_DICT_ELSEWHERE:
+                bad.append(f"{name}: OrderedDict (use models.build_cache.BuildCache)")
+            if (
+                isinstance(node, ast.Call)
+                and _dotted(node.func).rpartition(".")[2] == "Dynamics"
+                and name.startswith("planner")
+            ):
+                bad.append(f"{name}:{node.lineno}: Dynamics(...) (use shared_dynamics)")
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and any(
+                _dotted(d.func if isinstance(d, ast.Call) else d).endswith(("lru_cache", "cache"))
+                for d in node.decorator_list
+            ):
+                calls = [_dotted(c.func) for c in ast.walk(node) if isinstance(c, ast.Call)]
+                if any(c.rpartition(".")[2] == "Dynamics" for c in calls):
+                    bad.append(f"{name}.{node.name}: a cached Dynamics (use shared_dynamics)")
+    assert sorted(set(bad)) == []
+
+
+def test_one_kinematic_chain():
+    """Forward kinematics lives in models/kinematics.py only: no other module composes the
+    joint rotations (``axis_rotation``) or reads the joints' fixed rotations."""
+    allowed = {"models.kinematics", "models.spatial", "models.robot"}
+    bad = []
+    for name, (_, tree) in _trees().items():
+        if name in allowed:
+            continue
+        for node in ast.walk(tree):
+            used = _dotted(node) if isinstance(node, ast.Name | ast.Attribute) else ""
+            if used.rpartition(".")[2] in ("axis_rotation", "R_parent_to_joint"):
+                bad.append(f"{name}:{node.lineno}: {used} (use models.kinematics.KinematicChain)")
+            if isinstance(node, ast.ImportFrom) and any(
+                a.name == "axis_rotation" for a in node.names
+            ):
+                bad.append(f"{name}:{node.lineno}: imports axis_rotation")
+    assert sorted(set(bad)) == []
+
+
+def test_one_interp_columns():
+    """Column-by-column linear interpolation is models.interpolation.interp_columns: no
+    ``np.interp`` in a comprehension or loop elsewhere, no second definition."""
+    bad = []
+    for name, (_, tree) in _trees().items():
+        if name == "models.interpolation":
+            continue
+        for node in ast.walk(tree):
+            if isinstance(node, ast.FunctionDef) and node.name in ("interp_columns", "_interp"):
+                bad.append(f"{name}: defines {node.name}")
+            if isinstance(node, ast.ListComp | ast.GeneratorExp | ast.For | ast.While):
+                for inner in ast.walk(node):
+                    if isinstance(inner, ast.Call) and _dotted(inner.func).endswith(".interp"):
+                        bad.append(f"{name}:{inner.lineno}: np.interp per column (interp_columns)")
+    assert sorted(set(bad)) == []
+
+
+def _listings(strings: set[str], at_least: int) -> list[str]:
+    """Modules holding a literal tuple, list, set or dict (keys) with ``at_least`` of
+    ``strings``: a list of names written out again."""
+    out = []
+    for name, (_, tree) in _trees().items():
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Tuple | ast.List | ast.Set):
+                items = node.elts
+            elif isinstance(node, ast.Dict):
+                items = [k for k in node.keys if k is not None]
+            else:
+                continue
+            found = {i.value for i in items if isinstance(i, ast.Constant)} & strings
+            if len(found) >= at_least:
+                out.append(f"{name}:{node.lineno}: {sorted(found)}")
+    return out
+
+
+def test_the_thruster_kinds_are_listed_once():
+    """The kinds are the models' own ``kind`` names (models.thrusters.THRUSTER_MODEL_KINDS);
+    nothing writes the list out again."""
+    from models.thrusters import THRUSTER_MODEL_KINDS
+
+    assert _listings(set(THRUSTER_MODEL_KINDS), 2) == []
+
+
+def test_the_obstacle_shapes_are_listed_once():
+    """Obstacle kinds come from the catalogue (models.environment.SHAPES): a new shape is
+    one module of models/environment/shapes/, so nothing lists the kinds."""
+    from models.environment import SHAPES
+
+    hull_kinds = "models.robot_file:"  # the hull's [vehicle.collision] types, not obstacles
+    assert [x for x in _listings(set(SHAPES), 2) if not x.startswith(hull_kinds)] == []
