@@ -151,6 +151,7 @@ class LinkBody:
     ) -> None:
         self.name, self.a, self.b, self.radius, self.samples = name, a, b, radius, samples
         self.reach, self.exact = 0.5 * float(length) + float(radius), exact
+        self.spacing = float(length) * float(np.max(np.diff(samples), initial=0.0))
 
     @property
     def center(self) -> Any:
@@ -170,6 +171,7 @@ class LinkBody:
         """``min u . x`` over the capsule: its lower end along ``u`` less its radius."""
         return ca.fmin(ca.dot(self.a, u), ca.dot(self.b, u)) - self.radius
 
-    def core(self) -> tuple[Any, float]:
-        """The axis samples (3, K) and the radius."""
-        return along(self.a, self.b, self.samples), self.radius
+    def core(self) -> tuple[Any, float, float]:
+        """The axis samples (3, K), the radius and the largest spacing [m] of the
+        samples."""
+        return along(self.a, self.b, self.samples), self.radius, self.spacing

@@ -300,3 +300,32 @@ def test_the_drawing_lies_on_the_cylinder():
     assert grid[:, 2].min() == pytest.approx(0.0) and grid[:, 2].max() == pytest.approx(10.0)
     away = CylinderObstacle.model_validate({"point": [9, 9, 0], "radius": 0.3})
     assert away.surface(lo, hi, 12) == {}
+
+
+def test_the_nlp_link_rows_hold_between_their_samples(paper_robot, paper_dyn):
+    """Beside a riser the link rows keep s^2 / (8 R) more than their samples' distance:
+    the distance along the link, sampled densely, never dips below the rows' minimum, also
+    when the link passes nearest the riser between two of its samples."""
+    layout = EnvironmentLayout.of({"cylinder": 1})
+    model = CollisionModel(paper_robot, samples=5, layout=layout, fine_samples=2, exact=False)
+    rng = np.random.default_rng(7)
+    s = np.linspace(0.0, 1.0, 401)[:, None]
+    for _ in range(12):
+        q = paper_robot.home_q + np.concatenate([rng.normal(size=6) * 0.05, rng.normal(size=3)])
+        ends = paper_dyn.link_positions(q)
+        i = int(rng.integers(paper_robot.n_joints))
+        a, b, r = ends[1 + i], ends[2 + i], paper_robot.joints[i].link.radius
+        d = (b - a) / np.linalg.norm(b - a)
+        side = np.cross(d, rng.normal(size=3))
+        side /= np.linalg.norm(side)
+        u = np.cross(d, side)  # the riser's axis, across the link, nearest it at s = 0.375
+        R = float(rng.uniform(0.1, 0.5))
+        point = a + 0.375 * (b - a) + (R + r + 0.02) * side
+        body = {"point": point.tolist(), "axis": u.tolist(), "radius": R}
+        env = layout.encode({"obstacles": [{"cylinder": body}]}, 0.0)
+        name = f"{paper_robot.joints[i].name} link / cylinder 0"
+        rows = model.clearance(q, env, fine=False)
+        lowest = min(v for n, v in zip(model.names, rows) if n == name)
+        dense = _reference(a + s * (b - a), point, u, R, None).min() - r
+        assert dense == pytest.approx(0.02, abs=1e-9)
+        assert dense >= lowest - TOL["exact"]

@@ -75,9 +75,10 @@ class Body(Protocol):
         ``-u``, negated)."""
         ...
 
-    def core(self) -> tuple[Any, float] | None:
-        """``(P (3, K), r)`` for a capsule body (a link): samples of its axis and its
-        radius (every point of the body is within ``r`` of the axis); None otherwise."""
+    def core(self) -> tuple[Any, float, float] | None:
+        """``(P (3, K), r, h)`` for a capsule body (a link): samples of its axis, its
+        radius (every point of the body is within ``r`` of the axis) and the samples'
+        largest spacing [m]; None otherwise."""
         ...
 
 

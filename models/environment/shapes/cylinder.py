@@ -16,7 +16,11 @@ Distances (``c`` the axis centre, ``u`` the unit axis, ``h = L / 2``; a point ``
 * a point (the samples along a link's axis, less the link's radius): the exact signed
   distance, ``rho - R`` for the infinite cylinder and, for the finite one with
   ``d_r = rho - R``, ``d_z = |t| - h``, ``|(max(d_r, 0), max(d_z, 0))| + min(max(d_r,
-  d_z), 0)`` (outside: to the side, an end or the rim; inside: to the nearest face);
+  d_z), 0)`` (outside: to the side, an end or the rim; inside: to the nearest face). The
+  NLP's rows keep ``s^2 / (8 R)`` more (``s`` the samples' spacing): between two samples
+  the distance to the side dips by at most that (its level sets curve by at most
+  ``1 / R``), so the clearance holds between them (beside the cylinder; across a finite
+  one's rim the fine samples of the plan check see what is left);
 * the hull (any convex body, through its support function): a separating plane, never
   above the true distance (for a unit ``n``, ``min_hull n . x - max_cylinder n . x``,
   where the finite cylinder reaches ``n . c + h |n . u| + R |n - (n . u) u|`` along
@@ -135,8 +139,11 @@ class CylinderObstacle(ObstacleShape):
             if core is None:
                 out.append(_hull_gap(body, c, u, R, h, finite))
             else:
-                P, r = core
-                out.append(cylinder_point_distance(P, c, u, R, h, finite) - r)
+                P, r, spacing = core
+                d = cylinder_point_distance(P, c, u, R, h, finite) - r
+                # the NLP's rows: less the most the distance can dip between two samples
+                # beside the cylinder (its curvature there is at most 1 / R)
+                out.append(d if body.exact else d - spacing**2 / (8.0 * R))
         return out
 
     def extent(self) -> tuple[np.ndarray, float] | None:
