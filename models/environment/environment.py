@@ -187,10 +187,6 @@ class Environment(Declared):
             seen[o.kind] += 1
         return out
 
-    def with_clearance(self, clearance: float) -> Environment:
-        """The same environment keeping ``clearance`` [m] instead."""
-        return self.model_copy(update={"clearance": float(clearance)})
-
     def as_dict(self) -> dict[str, Any]:
         """The plain dict (the request's form; what a plan file keeps)."""
         return self.model_dump(exclude_none=True)

@@ -67,10 +67,6 @@ class EnvironmentLayout:
         """Exactly the obstacles of ``environment`` (what the checks and drawings use)."""
         return cls.of(environment.counts())
 
-    def count(self, kind: str) -> int:
-        """Slots of ``kind``."""
-        return dict(self.slots)[kind]
-
     @property
     def size(self) -> int:
         """Length of the vector."""

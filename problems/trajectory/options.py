@@ -131,10 +131,11 @@ class NLPOptions(ObstacleSlots):
         Points per link axis of those rows.
     seabed_rows
         Build the seabed rows too (a planner sets it when a request gives a seabed).
-    sphere_slots, capsule_slots, box_slots, cylinder_slots
+    <kind>_slots
         How many obstacles of each kind a request may hold (rows exist for every slot; a
-        planner picks the smallest build that fits a request): one ``<kind>_slots`` per
-        shape of the catalogue, declared by :class:`models.environment.ObstacleSlots`.
+        planner picks the smallest build that fits a request): one field per shape of the
+        catalogue (``sphere_slots``, ...), declared by
+        :class:`models.environment.ObstacleSlots`.
     current
         Build with an ocean current as a parameter (three numbers of ``P``, given per
         solve: a new current never rebuilds): the hydrodynamic terms of the dynamics rows
