@@ -11,6 +11,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from models.environment import SHAPES, Environment, EnvironmentLayout
 from models.environment.shapes.cylinder import CylinderObstacle, cylinder_point_distance
@@ -76,7 +77,7 @@ def test_point_distance_matches_a_sampled_surface(h):
     if h is None:  # keep the points where the sampled piece of the side is long enough
         X = X[np.abs((X - c) @ u) < 3.0]
     got = _casadi_distance(X, c, u, R, h)
-    brute = np.min(np.linalg.norm(X[:, None, :] - S[None, :, :], axis=2), axis=1)
+    brute = cKDTree(S).query(X)[0]  # the nearest surface sample
     inside = got < 0
     assert inside.any() and (~inside).any()
     np.testing.assert_allclose(got[~inside], brute[~inside], atol=TOL["surface"])
@@ -157,6 +158,7 @@ def _hull_row(model: CollisionModel, q, body) -> float:
     return float(min(v for n, v in zip(model.names, d) if n == "hull / cylinder 0"))
 
 
+@pytest.mark.slow
 def test_the_nlp_rows_of_the_hull_never_exceed_the_true_distance(paper_robot):
     """The conservative-bound property the NLP's rows rely on: a row >= 0 keeps the hull
     clear. How low they are (the module docstring of the shape quotes 200 cases)."""
@@ -175,6 +177,7 @@ def test_the_nlp_rows_of_the_hull_never_exceed_the_true_distance(paper_robot):
         assert np.median(errs) < 0.04 and np.max(errs) < 0.15, (finite, np.median(errs))
 
 
+@pytest.mark.slow
 def test_the_reports_of_the_hull_are_close_to_the_true_distance(paper_robot):
     """Exact (to the axis' sampling) where the cylinder's nearest point is on its side;
     conservative beyond an end or across the rim (6 cm low at worst in 200 cases)."""
