@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from models.errors import InvalidRequestError
+from models.interpolation import interp_columns
 from problems.trajectory.bounds import Bounds
 from problems.trajectory.guess import NodeGuess, ik_guess, resample_guess
 from problems.trajectory.inputs import Request
@@ -84,7 +85,7 @@ def shift_duals(
     mid_old, mid = 0.5 * (t_old[:-1] + t_old[1:]), 0.5 * (t[:-1] + t[1:])
 
     def moved(values: np.ndarray, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
-        return np.stack([np.interp(dst, src, values[:, j]) for j in range(values.shape[1])], 1)
+        return interp_columns(src, values, dst)
 
     lam_x, lam_g = np.zeros(new.n_z), np.zeros(new.n_g)
     for name in ("q", "w", "a", "f"):
