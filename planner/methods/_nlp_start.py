@@ -66,6 +66,14 @@ Fallback
 A closed form can fail on a task (its resolution diverges: the ODIN task at 7.8 s). The
 plan then starts from the kinematic guess with IPOPT's own barrier settings (the old
 default) and says so: ``stats["start"]["fallback"]`` holds the closed form's message.
+
+The same fallback is taken when the closed form's path runs into the request's seabed or
+obstacles (a body inside its clearance at a node: the closed forms do not know the
+environment). From there the monotone barrier cannot get out: on the ramped square
+(N = 100) past a riser and a pile (``tests/planner/test_cylinder_obstacle.py``), the
+closed-form start with either barrier and the kinematic guess with the monotone one all
+ended at IPOPT's 500-iteration limit at an infeasible point, while the kinematic guess
+with IPOPT's adaptive barrier found an ``ok`` plan in 153 iterations.
 """
 
 from __future__ import annotations
@@ -76,11 +84,13 @@ from typing import Any
 import numpy as np
 
 from models.errors import InfeasibleProblemError, PlanningTimeout, SolverError
+from models.geometry import is_environment_pair
 from planner.methods.context import PlanningContext
 from planner.methods.pseudoinverse import Pseudoinverse
 from planner.methods.udmp_closed_form import UDMPClosedForm
 from planner.requests.options import NLPMethodOptions
 from planner.tasks import Task
+from planner.violations import clearance_report
 
 __all__ = ["COLD_SETTINGS", "MIN_NODES_PER_PERIOD", "ColdStart", "cold_start"]
 
@@ -161,9 +171,30 @@ def cold_start(
         raise
     except (SolverError, InfeasibleProblemError) as exc:
         return ColdStart(None, "ik", options, fallback=f"{name}: {exc.message}")
+    blocked = _runs_into_the_environment(ctx, warm)
+    if blocked is not None:
+        return ColdStart(None, "ik", options, fallback=f"{name}: {blocked}")
     given = options.model_dump(exclude_unset=True, by_alias=True)
     settings = options.parse({**COLD_SETTINGS, **given}, "options")  # what was given wins
     return ColdStart(warm, name, settings)
+
+
+def _runs_into_the_environment(ctx: PlanningContext, warm: Any) -> str | None:
+    """Where the closed form's path ``warm`` runs inside the clearance of the request's
+    seabed or an obstacle (the worst such pair), or None."""
+    env = ctx.environment
+    if env.seabed is None and not env.obstacles:
+        return None
+    rows = clearance_report(ctx.robot, warm.t, warm.q, env)
+    hits = [r for r in rows if is_environment_pair(r["pair"]) and r["min_clearance"] < 0.0]
+    if not hits:
+        return None
+    worst = min(hits, key=lambda r: r["min_clearance"])
+    return (
+        f"its path runs {-worst['min_clearance']:.3g} m into the clearance of "
+        f"{worst['pair']} at t = {worst['time']:.3g} s (the closed forms do not know the "
+        "environment)"
+    )
 
 
 def _on_grid(task: Task, t: np.ndarray, N: int) -> Task:
